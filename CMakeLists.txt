@@ -1,0 +1,78 @@
+cmake_minimum_required(VERSION 3.20)
+project(lumitex VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+# The binary is build/lumitex, where the README and scripts expect it.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+option(LUMITEX_TESTS "Build the test suite" ON)
+option(LUMITEX_BENCH "Build the benchmark tools" ON)
+
+# Every dependency comes from Debian's packages (scripts/setup.sh installs them).
+find_package(glm REQUIRED)
+find_package(TBB REQUIRED)
+# OpenImageIO through pkg-config: Debian's CMake package for it names OpenCV's
+# headers and the command-line tools as required, which lumitex needs neither of.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(draco REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+set(LUMITEX_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+
+# The engine: plain types and algorithms, no file format.
+add_library(lumitex_engine STATIC
+  exporter/charts.cpp
+  exporter/density.cpp
+  exporter/pack.cpp
+  exporter/raster.cpp
+  exporter/shading.cpp
+  exporter/texture.cpp
+  exporter/tonemap.cpp
+  exporter/falsecolor.cpp
+  exporter/gutter.cpp
+  exporter/bake.cpp
+  exporter/pipeline.cpp
+  exporter/scene.cpp
+  exporter/stats.cpp)
+target_include_directories(lumitex_engine PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(lumitex_engine PUBLIC glm::glm TBB::tbb)
+target_compile_options(lumitex_engine PRIVATE ${LUMITEX_WARNINGS})
+
+# Readers and writers. tinygltf is compiled here (one translation unit) rather
+# than linked from Debian's libtinygltf.so, because that build has no Draco.
+add_library(lumitex_formats STATIC
+  formats/tinygltf_impl.cpp
+  formats/gltf_reader.cpp
+  formats/image_io.cpp
+  formats/report_json.cpp
+  formats/false_color_table.cpp
+  formats/output_dir.cpp
+  formats/export_job.cpp)
+target_include_directories(lumitex_formats PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(lumitex_formats SYSTEM PRIVATE /usr/include/stb)
+target_link_libraries(lumitex_formats PUBLIC lumitex_engine
+  PRIVATE PkgConfig::OIIO draco::draco nlohmann_json::nlohmann_json)
+target_compile_options(lumitex_formats PRIVATE ${LUMITEX_WARNINGS})
+set_source_files_properties(formats/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
+
+# The thin CLI.
+add_executable(lumitex exporter/cli/main.cpp exporter/cli/options.cpp)
+target_link_libraries(lumitex PRIVATE lumitex_formats)
+target_compile_options(lumitex PRIVATE ${LUMITEX_WARNINGS})
+
+if(LUMITEX_BENCH)
+  add_executable(lumitex_bench scripts/bench/bench_bake.cpp)
+  target_link_libraries(lumitex_bench PRIVATE lumitex_formats)
+endif()
+
+if(LUMITEX_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,196 @@
+#include "exporter/bake.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "exporter/gutter.h"
+
+namespace lumitex {
+
+std::vector<FixedTriangle> chart_triangles_fixed(const Chart& c, int gutter) {
+  std::vector<FixedTriangle> out(c.triangles.size());
+  const double d = c.texels_per_metre;
+  for (size_t t = 0; t < c.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      glm::dvec2 q = c.corners_m[3 * t + k] * d;
+      // Never past the chart's texel extent (the size was rounded up from it).
+      q = glm::clamp(q, glm::dvec2(0.0), glm::dvec2(c.width_px, c.height_px));
+      glm::dvec2 r = c.rotated ? glm::dvec2(q.y, c.width_px - q.x) : q;
+      out[t].x[k] = snap_to_subpixel(r.x + gutter);
+      out[t].y[k] = snap_to_subpixel(r.y + gutter);
+    }
+  return out;
+}
+
+namespace {
+
+// Barycentric coordinates (of corners 1 and 2) as affine functions of the texel
+// position, from the snapped corners.
+struct BaryPlane {
+  double x0, y0, b1x, b1y, b2x, b2y;
+  double b1(double x, double y) const { return b1x * (x - x0) + b1y * (y - y0); }
+  double b2(double x, double y) const { return b2x * (x - x0) + b2y * (y - y0); }
+};
+
+BaryPlane make_plane(const FixedTriangle& f) {
+  const double s = 1.0 / double(kSubpixel);
+  double x0 = f.x[0] * s, y0 = f.y[0] * s, x1 = f.x[1] * s, y1 = f.y[1] * s, x2 = f.x[2] * s, y2 = f.y[2] * s;
+  double D = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0);
+  return {x0, y0, (y2 - y0) / D, -(x2 - x0) / D, -(y1 - y0) / D, (x1 - x0) / D};
+}
+
+// Nearest point of the triangle to p, as barycentrics (b1, b2), and its squared distance.
+double nearest_on_triangle(const FixedTriangle& f, const BaryPlane& pl, double px, double py, double* b1,
+                           double* b2) {
+  double u = pl.b1(px, py), v = pl.b2(px, py);
+  if (u >= 0 && v >= 0 && u + v <= 1) { *b1 = u; *b2 = v; return 0.0; }
+  const double s = 1.0 / double(kSubpixel);
+  glm::dvec2 P[3] = {{f.x[0] * s, f.y[0] * s}, {f.x[1] * s, f.y[1] * s}, {f.x[2] * s, f.y[2] * s}};
+  glm::dvec2 p(px, py);
+  double best = std::numeric_limits<double>::max();
+  for (int k = 0; k < 3; ++k) {
+    glm::dvec2 a = P[k], e = P[(k + 1) % 3] - a;
+    double len2 = glm::dot(e, e);
+    double t = len2 > 0 ? std::clamp(glm::dot(p - a, e) / len2, 0.0, 1.0) : 0.0;
+    glm::dvec2 q = a + t * e;
+    double d2 = glm::dot(p - q, p - q);
+    if (d2 < best) {
+      best = d2;
+      // Barycentrics of a point on edge k: corner k weight 1-t, corner k+1 weight t.
+      double w[3] = {0, 0, 0};
+      w[k] = 1 - t;
+      w[(k + 1) % 3] = t;
+      *b1 = w[1];
+      *b2 = w[2];
+    }
+  }
+  return best;
+}
+
+// The textures' mip level from how many output texels cover one unit of uv0 area.
+void set_texture_footprint(const Scene& scene, const SurfaceTriangle& st, const FixedTriangle& f,
+                           TriangleShader& shader) {
+  if (shader.linear()) return;
+  const Primitive& pr = scene.primitives[st.prim];
+  glm::dvec2 a(pr.uv0[pr.indices[3 * st.index + 1]] - pr.uv0[pr.indices[3 * st.index]]);
+  glm::dvec2 b(pr.uv0[pr.indices[3 * st.index + 2]] - pr.uv0[pr.indices[3 * st.index]]);
+  double uv_area2 = std::fabs(a.x * b.y - a.y * b.x);
+  double px_area2 = std::fabs(double(doubled_area(f))) / double(kSubpixel * kSubpixel);
+  shader.set_footprint(uv_area2 > 0 ? px_area2 / uv_area2 : 0.0);
+}
+
+}  // namespace
+
+void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& c, int gutter, BakeQuantity quantity,
+                       ChartTexels* out) {
+  const int W = (c.rotated ? c.height_px : c.width_px) + 2 * gutter;
+  const int H = (c.rotated ? c.width_px : c.height_px) + 2 * gutter;
+  out->width = W;
+  out->height = H;
+  out->value.assign(size_t(W) * H, glm::vec3(0.0f));
+  out->state.assign(size_t(W) * H, kEmpty);
+  out->owned = out->edge = out->degenerate_uv = out->overlapping = 0;
+  std::vector<FixedTriangle> fixed = chart_triangles_fixed(c, gutter);
+  // Touched texels whose centre no triangle owns: the nearest triangle so far.
+  std::vector<float> edge_d2;
+  std::vector<uint32_t> edge_tri;
+
+  for (size_t t = 0; t < c.triangles.size(); ++t) {
+    const FixedTriangle& f = fixed[t];
+    int64_t area2 = doubled_area(f);
+    if (area2 == 0) { ++out->degenerate_uv; continue; }
+    const SurfaceTriangle& st = surface.triangles[c.triangles[t]];
+    TriangleShader shader(scene, st, c.side, quantity);
+    BaryPlane pl = make_plane(f);
+    set_texture_footprint(scene, st, f, shader);
+    // The value is linear in the texel position when no texture is involved:
+    // v(x, y) = v0 + dx * (x - x0) + dy * (y - y0).
+    const glm::vec3 v0 = shader.vertex_value(0), d1 = shader.vertex_value(1) - v0, d2 = shader.vertex_value(2) - v0;
+    const glm::vec3 vdx = float(pl.b1x) * d1 + float(pl.b2x) * d2, vdy = float(pl.b1y) * d1 + float(pl.b2y) * d2;
+
+    rasterize(f, W, H, [&](const RowSpans& r) {
+      const double cy = r.y + 0.5;
+      glm::vec3* row = &out->value[size_t(r.y) * W];
+      uint8_t* state = &out->state[size_t(r.y) * W];
+      if (r.own_begin < r.own_end) {
+        if (shader.linear()) {
+          glm::vec3 v = v0 + float((r.own_begin + 0.5) - pl.x0) * vdx + float(cy - pl.y0) * vdy;
+          for (int i = r.own_begin; i < r.own_end; ++i, v += vdx) {
+            if (state[i] == kOwned) { ++out->overlapping; continue; }
+            state[i] = kOwned;
+            row[i] = glm::max(v, glm::vec3(0.0f));  // rounding must not make light negative
+          }
+        } else {
+          double b1 = pl.b1(r.own_begin + 0.5, cy), b2 = pl.b2(r.own_begin + 0.5, cy);
+          for (int i = r.own_begin; i < r.own_end; ++i, b1 += pl.b1x, b2 += pl.b2x) {
+            if (state[i] == kOwned) { ++out->overlapping; continue; }
+            state[i] = kOwned;
+            row[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+          }
+        }
+      }
+      // Touched but not owned here: a candidate for the shift onto the nearest side.
+      auto edge_texel = [&](int i) {
+        if (state[i] == kOwned) return;
+        double b1, b2;
+        double d2v = nearest_on_triangle(f, pl, i + 0.5, cy, &b1, &b2);
+        size_t idx = size_t(r.y) * W + i;
+        if (edge_d2.empty()) {
+          edge_d2.assign(size_t(W) * H, std::numeric_limits<float>::max());
+          edge_tri.assign(size_t(W) * H, 0);
+        }
+        if (float(d2v) < edge_d2[idx]) {
+          edge_d2[idx] = float(d2v);
+          edge_tri[idx] = uint32_t(t);
+          state[i] = kEdge;
+        }
+      };
+      int a_end = r.own_begin < r.own_end ? r.own_begin : r.touch_end;
+      for (int i = r.touch_begin; i < a_end; ++i) edge_texel(i);
+      if (r.own_begin < r.own_end)
+        for (int i = r.own_end; i < r.touch_end; ++i) edge_texel(i);
+    });
+  }
+  // Owned texels counted; edge texels take the nearest point of their nearest triangle.
+  for (size_t i = 0; i < out->state.size(); ++i) {
+    if (out->state[i] == kOwned) { ++out->owned; continue; }
+    if (out->state[i] != kEdge) continue;
+    ++out->edge;
+    uint32_t t = edge_tri[i];
+    const FixedTriangle& f = fixed[t];
+    BaryPlane pl = make_plane(f);
+    double b1, b2;
+    nearest_on_triangle(f, pl, double(i % W) + 0.5, double(i / W) + 0.5, &b1, &b2);
+    const SurfaceTriangle& st = surface.triangles[c.triangles[t]];
+    TriangleShader shader(scene, st, c.side, quantity);
+    set_texture_footprint(scene, st, f, shader);
+    out->value[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+  }
+}
+
+uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const DisplayMapping& m, uint8_t* atlas,
+                            int atlas_size) {
+  uint64_t clipped = 0;
+  for (int y = 0; y < tx.height; ++y)
+    for (int x = 0; x < tx.width; ++x) {
+      size_t i = size_t(y) * tx.width + x;
+      if (tx.state[i] == kEmpty) continue;
+      int ax = c.x + x, ay = c.y + y;
+      uint8_t* d = atlas + (size_t(ay) * atlas_size + ax) * 3;
+      if (m.false_color) {
+        const glm::u8vec3& col = m.table.colors[m.table.band_of(luminance_y(tx.value[i]))];
+        d[0] = col.r; d[1] = col.g; d[2] = col.b;
+        continue;
+      }
+      glm::vec3 v = m.tone.map(tx.value[i]);
+      if (v.r > 1.0f || v.g > 1.0f || v.b > 1.0f) ++clipped;
+      for (int k = 0; k < 3; ++k) d[k] = m.encoder.encode(v[k], ax, ay);
+    }
+  std::vector<uint8_t> filled(tx.state.size());
+  for (size_t i = 0; i < filled.size(); ++i) filled[i] = tx.state[i] != kEmpty;
+  fill_gutter(atlas, atlas_size, c.x, c.y, tx.width, tx.height, filled);
+  return clipped;
+}
+
+}  // namespace lumitex

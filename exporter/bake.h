@@ -1,0 +1,49 @@
+// Baking one chart: rasterize every triangle's image (conservatively), evaluate the
+// luminance at each texel, map it to 8-bit display values in the atlas and fill
+// the chart's gutter.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "exporter/charts.h"
+#include "exporter/falsecolor.h"
+#include "exporter/raster.h"
+#include "exporter/shading.h"
+#include "exporter/tonemap.h"
+
+namespace lumitex {
+
+// A chart's triangles in texel coordinates of its own rectangle (gutter
+// included), snapped to the rasterizer's grid. Output texture coordinates come
+// from the same snapped values, so what a viewer samples is what was baked.
+std::vector<FixedTriangle> chart_triangles_fixed(const Chart& chart, int gutter);
+
+// The values of a chart's rectangle before mapping to display values.
+struct ChartTexels {
+  int width = 0, height = 0;
+  std::vector<glm::vec3> value;   // nits (or lux for false colour of illuminance)
+  std::vector<uint8_t> state;     // kEmpty, kOwned, kEdge
+  uint64_t owned = 0, edge = 0, degenerate_uv = 0, overlapping = 0;
+};
+enum TexelState : uint8_t { kEmpty = 0, kOwned = 1, kEdge = 2 };
+
+void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& chart, int gutter,
+                       BakeQuantity quantity, ChartTexels* out);
+
+// How baked values become 8-bit sRGB.
+struct DisplayMapping {
+  bool false_color = false;
+  ToneMapper tone;
+  FalseColorTable table;
+  SrgbEncoder encoder;
+};
+
+// Writes the chart's texels into the atlas (3 bytes per texel, row stride
+// atlas_size) at the chart's rectangle and fills its gutter; returns the number
+// of baked texels whose display value clipped.
+uint64_t map_chart_to_atlas(const ChartTexels& texels, const Chart& chart, const DisplayMapping& mapping,
+                            uint8_t* atlas_rgb, int atlas_size);
+
+}  // namespace lumitex

@@ -1,0 +1,376 @@
+#include "exporter/charts.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <numeric>
+#include <unordered_map>
+
+namespace lumitex {
+
+namespace {
+
+double triangle_area(const glm::dvec3 p[3]) { return 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])); }
+
+// Exact-equality welding key for a few doubles (positions, or position + uv1).
+struct WeldKey {
+  double v[5];
+  bool operator==(const WeldKey& o) const { return std::memcmp(v, o.v, sizeof v) == 0; }
+};
+struct WeldHash {
+  size_t operator()(const WeldKey& k) const {
+    uint64_t h = 1469598103934665603ull;
+    const unsigned char* b = reinterpret_cast<const unsigned char*>(k.v);
+    for (size_t i = 0; i < sizeof k.v; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    return size_t(h);
+  }
+};
+WeldKey make_key(const glm::dvec3& p, glm::dvec2 uv = glm::dvec2(0.0)) {
+  WeldKey k;
+  // +0.0 so that -0.0 and 0.0 weld.
+  double v[5] = {p.x + 0.0, p.y + 0.0, p.z + 0.0, uv.x + 0.0, uv.y + 0.0};
+  std::memcpy(k.v, v, sizeof v);
+  return k;
+}
+
+// Triangle adjacency through shared welded edges.
+struct Adjacency {
+  std::vector<uint32_t> offsets, neighbours;  // CSR
+};
+
+Adjacency build_adjacency(const std::vector<std::array<uint32_t, 3>>& welded) {
+  std::unordered_map<uint64_t, std::vector<uint32_t>> edges;
+  edges.reserve(welded.size() * 2);
+  for (uint32_t t = 0; t < welded.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t a = welded[t][k], b = welded[t][(k + 1) % 3];
+      if (a == b) continue;
+      uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+      edges[key].push_back(t);
+    }
+  std::vector<std::vector<uint32_t>> nb(welded.size());
+  for (uint32_t t = 0; t < welded.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t a = welded[t][k], b = welded[t][(k + 1) % 3];
+      if (a == b) continue;
+      uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+      for (uint32_t o : edges[key])
+        if (o != t) nb[t].push_back(o);
+    }
+  Adjacency adj;
+  adj.offsets.push_back(0);
+  for (auto& v : nb) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    adj.neighbours.insert(adj.neighbours.end(), v.begin(), v.end());
+    adj.offsets.push_back(uint32_t(adj.neighbours.size()));
+  }
+  return adj;
+}
+
+// Interiors of two 2D triangles overlap (touching edges or vertices do not count).
+bool interiors_overlap(const glm::dvec2 a[3], const glm::dvec2 b[3], double eps) {
+  const glm::dvec2* tris[2] = {a, b};
+  for (int t = 0; t < 2; ++t)
+    for (int k = 0; k < 3; ++k) {
+      glm::dvec2 e = tris[t][(k + 1) % 3] - tris[t][k];
+      glm::dvec2 n(-e.y, e.x);
+      double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
+      for (int i = 0; i < 3; ++i) {
+        double pa = glm::dot(n, a[i]), pb = glm::dot(n, b[i]);
+        amin = std::min(amin, pa); amax = std::max(amax, pa);
+        bmin = std::min(bmin, pb); bmax = std::max(bmax, pb);
+      }
+      double tol = eps * glm::length(n);
+      if (amax <= bmin + tol || bmax <= amin + tol) return false;  // a separating axis
+    }
+  return true;
+}
+
+// A sparse grid over the chart plane for the overlap test.
+struct PlaneGrid {
+  double cell;
+  std::unordered_map<uint64_t, std::vector<uint32_t>> cells;
+  template <class F>
+  void for_cells(const glm::dvec2 q[3], F&& f) const {
+    glm::dvec2 lo = glm::min(q[0], glm::min(q[1], q[2])), hi = glm::max(q[0], glm::max(q[1], q[2]));
+    int64_t x0 = int64_t(std::floor(lo.x / cell)), x1 = int64_t(std::floor(hi.x / cell));
+    int64_t y0 = int64_t(std::floor(lo.y / cell)), y1 = int64_t(std::floor(hi.y / cell));
+    // A triangle spanning very many cells (huge next to the seed) is rare; clamp the walk.
+    if ((x1 - x0 + 1) * (y1 - y0 + 1) > 4096) { x1 = x0 + 63; y1 = y0 + 63; }
+    for (int64_t y = y0; y <= y1; ++y)
+      for (int64_t x = x0; x <= x1; ++x) f((uint64_t(uint32_t(int32_t(x))) << 32) | uint32_t(int32_t(y)));
+  }
+};
+
+}  // namespace
+
+Surface collect_surface(const Scene& scene) {
+  Surface s;
+  for (uint32_t p = 0; p < scene.primitives.size(); ++p) {
+    const Primitive& pr = scene.primitives[p];
+    for (uint32_t t = 0; t < pr.triangle_count(); ++t) {
+      SurfaceTriangle st{p, t};
+      glm::dvec3 q[3];
+      triangle_positions(scene, st, q);
+      double area = triangle_area(q);
+      double e = std::max({glm::dot(q[1] - q[0], q[1] - q[0]), glm::dot(q[2] - q[1], q[2] - q[1]),
+                           glm::dot(q[0] - q[2], q[0] - q[2])});
+      // Relative test: a 1e6:1 sliver is kept, a collapsed triangle is not.
+      if (!(area > 1e-13 * e) || !(area > 0.0)) {
+        s.degenerate.push_back(st);
+        continue;
+      }
+      s.triangles.push_back(st);
+      s.area_m2 += area;
+    }
+  }
+  return s;
+}
+
+void normalize_chart(Chart& c) {
+  glm::dvec2 lo(1e300), hi(-1e300);
+  for (const glm::dvec2& q : c.corners_m) { lo = glm::min(lo, q); hi = glm::max(hi, q); }
+  if (c.corners_m.empty()) lo = hi = glm::dvec2(0.0);
+  for (glm::dvec2& q : c.corners_m) q -= lo;
+  c.extent_m = hi - lo;
+}
+
+bool split_chart(const Chart& c, Chart* a, Chart* b) {
+  size_t n = c.triangles.size();
+  if (n < 2) return false;
+  int axis = c.extent_m.x >= c.extent_m.y ? 0 : 1;
+  std::vector<uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  auto centroid = [&](uint32_t i) {
+    return (c.corners_m[3 * i][axis] + c.corners_m[3 * i + 1][axis] + c.corners_m[3 * i + 2][axis]);
+  };
+  std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return centroid(x) < centroid(y); });
+  for (Chart* out : {a, b}) {
+    *out = Chart();
+    out->side = c.side;
+    out->from_uv1 = c.from_uv1;
+  }
+  // Keep the original triangle order inside each half (deterministic, cache friendly).
+  std::vector<uint8_t> half(n, 0);
+  for (size_t k = n / 2; k < n; ++k) half[order[k]] = 1;
+  double area_scale = c.area_m2 / std::max(1e-300, [&] {
+    double s = 0;
+    for (size_t i = 0; i < n; ++i) {
+      glm::dvec2 e1 = c.corners_m[3 * i + 1] - c.corners_m[3 * i], e2 = c.corners_m[3 * i + 2] - c.corners_m[3 * i];
+      s += 0.5 * std::fabs(e1.x * e2.y - e1.y * e2.x);
+    }
+    return s;
+  }());
+  for (size_t i = 0; i < n; ++i) {
+    Chart* out = half[i] ? b : a;
+    out->triangles.push_back(c.triangles[i]);
+    for (int k = 0; k < 3; ++k) out->corners_m.push_back(c.corners_m[3 * i + k]);
+    glm::dvec2 e1 = c.corners_m[3 * i + 1] - c.corners_m[3 * i], e2 = c.corners_m[3 * i + 2] - c.corners_m[3 * i];
+    out->area_m2 += 0.5 * std::fabs(e1.x * e2.y - e1.y * e2.x) * area_scale;
+  }
+  normalize_chart(*a);
+  normalize_chart(*b);
+  return true;
+}
+
+static void build_uv1_charts(const Scene& scene, const Surface& surface, const std::vector<uint32_t>& members,
+                             std::vector<Chart>& charts) {
+  // Weld on (position, uv1): the user's seams stay seams.
+  std::unordered_map<WeldKey, uint32_t, WeldHash> ids;
+  std::vector<std::array<uint32_t, 3>> welded(members.size());
+  for (size_t i = 0; i < members.size(); ++i) {
+    const SurfaceTriangle& t = surface.triangles[members[i]];
+    const Primitive& pr = scene.primitives[t.prim];
+    for (int k = 0; k < 3; ++k) {
+      uint32_t v = pr.indices[3 * t.index + k];
+      WeldKey key = make_key(pr.positions_m[v], glm::dvec2(pr.uv1[v]));
+      auto it = ids.emplace(key, uint32_t(ids.size())).first;
+      welded[i][k] = it->second;
+    }
+  }
+  Adjacency adj = build_adjacency(welded);
+  std::vector<int32_t> comp(members.size(), -1);
+  for (size_t seed = 0; seed < members.size(); ++seed) {
+    if (comp[seed] >= 0) continue;
+    Chart c;
+    c.from_uv1 = true;
+    std::deque<uint32_t> queue{uint32_t(seed)};
+    comp[seed] = 1;
+    std::vector<uint32_t> local;
+    while (!queue.empty()) {
+      uint32_t t = queue.front();
+      queue.pop_front();
+      local.push_back(t);
+      for (uint32_t k = adj.offsets[t]; k < adj.offsets[t + 1]; ++k) {
+        uint32_t o = adj.neighbours[k];
+        if (comp[o] < 0) { comp[o] = 1; queue.push_back(o); }
+      }
+    }
+    std::sort(local.begin(), local.end());
+    double uv_area = 0.0;
+    for (uint32_t t : local) {
+      const SurfaceTriangle& st = surface.triangles[members[t]];
+      const Primitive& pr = scene.primitives[st.prim];
+      glm::dvec2 q[3];
+      for (int k = 0; k < 3; ++k) q[k] = glm::dvec2(pr.uv1[pr.indices[3 * st.index + k]]);
+      glm::dvec3 p[3];
+      triangle_positions(scene, st, p);
+      c.area_m2 += triangle_area(p);
+      glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
+      uv_area += 0.5 * std::fabs(e1.x * e2.y - e1.y * e2.x);
+      c.triangles.push_back(members[t]);
+      for (int k = 0; k < 3; ++k) c.corners_m.push_back(q[k]);
+    }
+    // One uniform scale turns the user's UV units into metres (same area).
+    double s = uv_area > 0 ? std::sqrt(c.area_m2 / uv_area) : 1.0;
+    for (glm::dvec2& q : c.corners_m) q *= s;
+    normalize_chart(c);
+    charts.push_back(std::move(c));
+  }
+}
+
+static void build_grown_charts(const Scene& scene, const Surface& surface, const std::vector<uint32_t>& members,
+                               const ChartSettings& settings, ChartStats* stats, std::vector<Chart>& charts) {
+  std::unordered_map<WeldKey, uint32_t, WeldHash> ids;
+  std::vector<std::array<uint32_t, 3>> welded(members.size());
+  std::vector<glm::dvec3> normals(members.size());
+  std::vector<double> areas(members.size());
+  for (size_t i = 0; i < members.size(); ++i) {
+    const SurfaceTriangle& t = surface.triangles[members[i]];
+    glm::dvec3 p[3];
+    triangle_positions(scene, t, p);
+    glm::dvec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
+    areas[i] = 0.5 * glm::length(n);
+    normals[i] = glm::normalize(n);
+    for (int k = 0; k < 3; ++k) {
+      auto it = ids.emplace(make_key(p[k]), uint32_t(ids.size())).first;
+      welded[i][k] = it->second;
+    }
+  }
+  Adjacency adj = build_adjacency(welded);
+  const double cos_cone = std::cos(settings.cone_degrees * M_PI / 180.0);
+  std::vector<uint8_t> assigned(members.size(), 0);
+  std::vector<uint32_t> stamp(members.size(), 0);  // last seed that tried a triangle
+  uint32_t seed_id = 0;
+
+  for (size_t seed = 0; seed < members.size(); ++seed) {
+    if (assigned[seed]) continue;
+    ++seed_id;
+    const glm::dvec3 n = normals[seed];
+    // Basis of the projection plane: t along the axis least aligned with n.
+    glm::dvec3 axis = std::fabs(n.x) < std::fabs(n.y) ? (std::fabs(n.x) < std::fabs(n.z) ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 0, 1))
+                                                       : (std::fabs(n.y) < std::fabs(n.z) ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1));
+    glm::dvec3 tu = glm::normalize(glm::cross(axis, n)), tv = glm::cross(n, tu);
+    glm::dvec3 origin;
+    {
+      glm::dvec3 p[3];
+      triangle_positions(scene, surface.triangles[members[seed]], p);
+      origin = p[0];
+    }
+    auto project = [&](uint32_t t, glm::dvec2 q[3]) {
+      glm::dvec3 p[3];
+      triangle_positions(scene, surface.triangles[members[t]], p);
+      for (int k = 0; k < 3; ++k) q[k] = glm::dvec2(glm::dot(p[k] - origin, tu), glm::dot(p[k] - origin, tv));
+    };
+    PlaneGrid grid;
+    grid.cell = std::max(1e-12, 2.0 * std::sqrt(areas[seed]));
+    std::vector<uint32_t> local;
+    std::vector<glm::dvec2> corners;
+    auto accept = [&](uint32_t t) {
+      glm::dvec2 q[3];
+      project(t, q);
+      double eps = 1e-9 * grid.cell;
+      bool overlap = false;
+      grid.for_cells(q, [&](uint64_t key) {
+        if (overlap) return;
+        auto it = grid.cells.find(key);
+        if (it == grid.cells.end()) return;
+        for (uint32_t j : it->second)
+          if (interiors_overlap(q, &corners[3 * j], eps)) { overlap = true; return; }
+      });
+      if (overlap) return false;
+      uint32_t j = uint32_t(local.size());
+      local.push_back(t);
+      for (int k = 0; k < 3; ++k) corners.push_back(q[k]);
+      grid.for_cells(q, [&](uint64_t key) {
+        auto& v = grid.cells[key];
+        if (v.empty() || v.back() != j) v.push_back(j);
+      });
+      return true;
+    };
+    accept(uint32_t(seed));
+    assigned[seed] = 1;
+    std::deque<uint32_t> queue{uint32_t(seed)};
+    bool stopped_by_overlap = false;
+    while (!queue.empty()) {
+      uint32_t t = queue.front();
+      queue.pop_front();
+      for (uint32_t k = adj.offsets[t]; k < adj.offsets[t + 1]; ++k) {
+        uint32_t o = adj.neighbours[k];
+        if (assigned[o] || stamp[o] == seed_id) continue;
+        stamp[o] = seed_id;
+        if (glm::dot(normals[o], n) < cos_cone) continue;
+        if (!accept(o)) { stopped_by_overlap = true; continue; }
+        assigned[o] = 1;
+        queue.push_back(o);
+      }
+    }
+    if (stopped_by_overlap && stats) ++stats->overlap_splits;
+    Chart c;
+    // Triangles in surface order inside the chart, with their corners.
+    std::vector<uint32_t> order(local.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return local[a] < local[b]; });
+    for (uint32_t j : order) {
+      c.triangles.push_back(members[local[j]]);
+      c.area_m2 += areas[local[j]];
+      for (int k = 0; k < 3; ++k) c.corners_m.push_back(corners[3 * j + k]);
+    }
+    normalize_chart(c);
+    charts.push_back(std::move(c));
+  }
+}
+
+std::vector<Chart> build_charts(const Scene& scene, const Surface& surface, const ChartSettings& settings,
+                                ChartStats* stats) {
+  std::vector<uint32_t> with_uv1, without_uv1;
+  for (uint32_t i = 0; i < surface.triangles.size(); ++i) {
+    const Primitive& pr = scene.primitives[surface.triangles[i].prim];
+    (settings.use_uv1 && !pr.uv1.empty() ? with_uv1 : without_uv1).push_back(i);
+  }
+  std::vector<Chart> charts;
+  build_uv1_charts(scene, surface, with_uv1, charts);
+  size_t n_uv1 = charts.size();
+  build_grown_charts(scene, surface, without_uv1, settings, stats, charts);
+  size_t n_front = charts.size();
+  // The back side of double-sided materials: the same layout, its own texels.
+  for (size_t i = 0; i < n_front; ++i) {
+    Chart back;
+    back.side = 1;
+    back.from_uv1 = charts[i].from_uv1;
+    const Chart& f = charts[i];
+    for (size_t j = 0; j < f.triangles.size(); ++j) {
+      const SurfaceTriangle& t = surface.triangles[f.triangles[j]];
+      if (!scene.materials[scene.primitives[t.prim].material].double_sided) continue;
+      back.triangles.push_back(f.triangles[j]);
+      for (int k = 0; k < 3; ++k) back.corners_m.push_back(f.corners_m[3 * j + k]);
+      glm::dvec3 p[3];
+      triangle_positions(scene, t, p);
+      back.area_m2 += triangle_area(p);
+    }
+    if (back.triangles.empty()) continue;
+    normalize_chart(back);
+    charts.push_back(std::move(back));
+  }
+  if (stats) {
+    stats->from_uv1 = n_uv1;
+    stats->generated = n_front - n_uv1;
+    stats->back = charts.size() - n_front;
+  }
+  return charts;
+}
+
+}  // namespace lumitex

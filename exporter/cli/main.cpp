@@ -1,0 +1,35 @@
+// lumitex's command line: argv into settings, the job's status into an exit code.
+#include <cstdio>
+#include <iostream>
+
+#include "exporter/cli/options.h"
+#include "formats/export_job.h"
+
+int main(int argc, char** argv) {
+  using namespace lumitex;
+  StatusOr<CliOptions> parsed = parse_command_line(argc, argv);
+  if (!parsed.ok()) {
+    std::cerr << "lumitex: " << parsed.status().message() << "\n";
+    return kExitUsage;
+  }
+  const CliOptions& o = parsed.value();
+  if (o.help) { std::cout << help_text(); return kExitOk; }
+  if (o.version) { std::cout << "lumitex 0.1.0\n"; return kExitOk; }
+
+  ExportJob job;
+  job.input = o.input;
+  job.output_dir = o.output;
+  job.settings = o.settings;
+  job.false_color_table_path = o.false_color_table_path;
+  job.png_level = o.png_level;
+  if (!o.quiet) job.log = [](const std::string& line) { std::cerr << "lumitex: " << line << "\n"; };
+  ExportOutcome r = run_export(job);
+  for (const std::string& w : r.warnings) std::cerr << "lumitex: warning: " << w << "\n";
+  if (!r.status.ok()) {
+    std::cerr << "lumitex: error: " << r.status.message() << "\n";
+    return r.failure == JobFailure::Output ? kExitOutput : kExitInput;
+  }
+  if (!o.quiet)
+    for (const std::string& f : r.written) std::cerr << "lumitex: wrote " << o.output << "/" << f << "\n";
+  return kExitOk;
+}

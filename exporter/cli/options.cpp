@@ -1,0 +1,166 @@
+#include "exporter/cli/options.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <sstream>
+
+namespace lumitex {
+
+namespace {
+
+struct Option {
+  const char* name;
+  const char* arg;   // nullptr: a flag
+  const char* help;
+  std::function<Status(CliOptions&, const std::string&)> apply;
+};
+
+Status number(const std::string& opt, const std::string& s, double lo, double hi, double* out) {
+  char* end = nullptr;
+  double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end || !std::isfinite(v) || v < lo || v > hi) {
+    std::ostringstream o;
+    o << opt << " takes a number in [" << lo << ", " << hi << "], not '" << s << "'";
+    return Status::error(o.str());
+  }
+  *out = v;
+  return Status();
+}
+
+Status integer(const std::string& opt, const std::string& s, int lo, int hi, int* out) {
+  double v;
+  LUMITEX_RETURN_IF_ERROR(number(opt, s, lo, hi, &v));
+  if (v != std::floor(v)) return Status::error(opt + " takes a whole number, not '" + s + "'");
+  *out = int(v);
+  return Status();
+}
+
+const std::vector<Option>& options() {
+  static const std::vector<Option> table = {
+      {"-o", "DIR", "output folder (created if needed); required",
+       [](CliOptions& o, const std::string& v) { o.output = v; return Status(); }},
+      {"--atlas-size", "N", "atlas width and height in texels, 64..16384 (default 2048); the last atlas shrinks to the smallest power of two that holds its charts",
+       [](CliOptions& o, const std::string& v) { return integer("--atlas-size", v, 64, 16384, &o.settings.pack.atlas_size); }},
+      {"--gutter", "N", "texels each chart keeps around it, filled from its own texels, 0..64 (default 2)",
+       [](CliOptions& o, const std::string& v) { return integer("--gutter", v, 0, 64, &o.settings.pack.gutter); }},
+      {"--texels-per-metre", "X", "lowest texel density of any chart (default 0: chosen per chart from the scene)",
+       [](CliOptions& o, const std::string& v) { return number("--texels-per-metre", v, 0, 1e9, &o.settings.density.min_texels_per_metre); }},
+      {"--max-texels-per-metre", "X", "highest texel density of any chart (default 1000); clamps are reported",
+       [](CliOptions& o, const std::string& v) { return number("--max-texels-per-metre", v, 1e-6, 1e9, &o.settings.density.max_texels_per_metre); }},
+      {"--detail-tolerance", "LEVELS", "error the illumination's reconstruction may have, in 8-bit display levels (default 2); smaller means denser texels",
+       [](CliOptions& o, const std::string& v) {
+         double l; LUMITEX_RETURN_IF_ERROR(number("--detail-tolerance", v, 0.01, 255, &l));
+         o.settings.density.tolerance = l / 255.0; return Status(); }},
+      {"--tonemap", "OP", "reinhard (default), ward, linear or aces",
+       [](CliOptions& o, const std::string& v) {
+         if (!parse_tone_operator(v, &o.settings.tone.op)) return Status::error("--tonemap takes reinhard, ward, linear or aces, not '" + v + "'");
+         return Status(); }},
+      {"--key", "X", "reinhard/linear/aces: display value of the scene's log-average luminance (default 0.18)",
+       [](CliOptions& o, const std::string& v) { return number("--key", v, 1e-6, 100, &o.settings.tone.key); }},
+      {"--white", "NITS", "reinhard: luminance shown as display white (default: the scene's maximum)",
+       [](CliOptions& o, const std::string& v) { return number("--white", v, 1e-9, 1e15, &o.settings.tone.white_nits); }},
+      {"--exposure", "X", "linear/aces: display value per nit (default: key / log-average luminance)",
+       [](CliOptions& o, const std::string& v) { return number("--exposure", v, 1e-15, 1e15, &o.settings.tone.exposure); }},
+      {"--display-max-nits", "X", "ward: the display's maximum luminance (default 100)",
+       [](CliOptions& o, const std::string& v) { return number("--display-max-nits", v, 1e-3, 1e6, &o.settings.tone.display_max_nits); }},
+      {"--false-color", "Q", "colour contours instead of tone mapping: luminance (nits) or illuminance (lux)",
+       [](CliOptions& o, const std::string& v) {
+         if (v == "luminance") o.settings.false_color = FalseColorQuantity::Luminance;
+         else if (v == "illuminance") o.settings.false_color = FalseColorQuantity::Illuminance;
+         else return Status::error("--false-color takes luminance or illuminance, not '" + v + "'");
+         return Status(); }},
+      {"--false-color-table", "FILE", "bands for --false-color, one 'LOWER_BOUND R G B' a line (default: ten logarithmic bands)",
+       [](CliOptions& o, const std::string& v) { o.false_color_table_path = v; return Status(); }},
+      {"--png-level", "N", "zlib level of the atlas PNGs, 0..9 (default 2; see docs/BENCHMARKS.md)",
+       [](CliOptions& o, const std::string& v) { return integer("--png-level", v, 0, 9, &o.png_level); }},
+      {"--chart-cone", "DEG", "a generated chart keeps its normals within this angle of its first triangle's, 1..89 (default 30)",
+       [](CliOptions& o, const std::string& v) { return number("--chart-cone", v, 1, 89, &o.settings.charts.cone_degrees); }},
+      {"--ignore-texcoord-1", nullptr, "build charts from the geometry even where TEXCOORD_1 exists",
+       [](CliOptions& o, const std::string&) { o.settings.charts.use_uv1 = false; return Status(); }},
+      {"--threads", "N", "worker threads, 1..256 (default: all cores); the output is the same for any N",
+       [](CliOptions& o, const std::string& v) { return integer("--threads", v, 1, 256, &o.settings.threads); }},
+      {"--quiet", nullptr, "no progress on stderr (errors and warnings still print)",
+       [](CliOptions& o, const std::string&) { o.quiet = true; return Status(); }},
+      {"--help", nullptr, "this text", [](CliOptions& o, const std::string&) { o.help = true; return Status(); }},
+      {"--version", nullptr, "print the version", [](CliOptions& o, const std::string&) { o.version = true; return Status(); }},
+  };
+  return table;
+}
+
+}  // namespace
+
+std::string help_text() {
+  std::ostringstream o;
+  o << "lumitex: bakes an illumination map into luminance texture atlases\n\n"
+       "usage: lumitex export IN.gltf|IN.glb -o OUTDIR [options]\n\n"
+       "Reads a glTF 2.0 scene whose vertices carry _ILLUMINANCE_FRONT (and optionally\n"
+       "_ILLUMINANCE_BACK) in lux, and writes OUTDIR/<stem>_atlas_NN.png and\n"
+       "OUTDIR/<stem>.report.json (plus <stem>_legend.png with --false-color).\n\noptions:\n";
+  for (const Option& op : options()) {
+    std::string head = std::string("  ") + op.name + (op.arg ? std::string(" ") + op.arg : "");
+    o << head;
+    if (head.size() < 28) o << std::string(28 - head.size(), ' ');
+    else o << "\n" << std::string(28, ' ');
+    o << op.help << "\n";
+  }
+  o << "\nexit codes:\n"
+       "  0  success\n"
+       "  1  the input cannot be used (unreadable, malformed, or not a lit scene); nothing written\n"
+       "  2  bad command line\n"
+       "  3  the outputs cannot be written; the output folder is left as it was\n";
+  return o.str();
+}
+
+StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
+  CliOptions o;
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.size() > 1 && a[0] == '-') {
+      std::string value;
+      std::string name = a;
+      auto eq = a.find('=');
+      bool inline_value = a.rfind("--", 0) == 0 && eq != std::string::npos;
+      if (inline_value) { name = a.substr(0, eq); value = a.substr(eq + 1); }
+      const Option* found = nullptr;
+      for (const Option& op : options())
+        if (name == op.name) found = &op;
+      if (!found) return Status::error("unknown option " + name + " (see lumitex --help)");
+      if (found->arg && !inline_value) {
+        if (i + 1 >= argc) return Status::error(name + " needs a value (" + found->arg + ")");
+        value = argv[++i];
+      } else if (!found->arg && inline_value) {
+        return Status::error(name + " takes no value");
+      }
+      LUMITEX_RETURN_IF_ERROR(found->apply(o, value));
+    } else {
+      positional.push_back(a);
+    }
+  }
+  if (o.help || o.version) return o;
+  if (positional.empty()) return Status::error("no command (try: lumitex export IN.gltf -o OUTDIR)");
+  o.command = positional[0];
+  if (o.command != "export") return Status::error("unknown command '" + o.command + "' (the command is: export)");
+  if (positional.size() != 2) return Status::error("export takes exactly one input file");
+  o.input = positional[1];
+  if (o.output.empty()) return Status::error("export needs an output folder: -o DIR");
+  // Options that contradict each other.
+  const ToneMapSettings& t = o.settings.tone;
+  bool fc = o.settings.false_color != FalseColorQuantity::None;
+  if (!o.false_color_table_path.empty() && !fc) return Status::error("--false-color-table needs --false-color luminance|illuminance");
+  if (fc && (t.key > 0 || t.white_nits > 0 || t.exposure > 0 || t.display_max_nits != 100.0 || t.op != ToneOperator::Reinhard))
+    return Status::error("--false-color replaces tone mapping; it takes no --tonemap, --key, --white, --exposure or --display-max-nits");
+  if (t.white_nits > 0 && t.op != ToneOperator::Reinhard) return Status::error("--white applies to --tonemap reinhard only");
+  if (t.exposure > 0 && t.op != ToneOperator::Linear && t.op != ToneOperator::Aces)
+    return Status::error("--exposure applies to --tonemap linear or aces only");
+  if (t.exposure > 0 && t.key > 0) return Status::error("--exposure and --key both set the exposure; give one");
+  if (t.key > 0 && t.op == ToneOperator::Ward) return Status::error("--key does not apply to --tonemap ward (it is photometric)");
+  if (t.display_max_nits != 100.0 && t.op != ToneOperator::Ward) return Status::error("--display-max-nits applies to --tonemap ward only");
+  if (o.settings.density.min_texels_per_metre > o.settings.density.max_texels_per_metre)
+    return Status::error("--texels-per-metre is above --max-texels-per-metre");
+  if (o.settings.pack.atlas_size <= 2 * o.settings.pack.gutter + 1) return Status::error("--gutter leaves no room in --atlas-size");
+  return o;
+}
+
+}  // namespace lumitex

@@ -1,0 +1,29 @@
+// Command-line options of `lumitex export`, as a table: each option's name,
+// argument, help text and effect sit together (the help is generated from it).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "exporter/pipeline.h"
+#include "exporter/status.h"
+
+namespace lumitex {
+
+struct CliOptions {
+  std::string command;  // "export"
+  std::string input, output;
+  ExportSettings settings;
+  std::string false_color_table_path;
+  int png_level = 2;
+  bool quiet = false;
+  bool help = false, version = false;
+};
+
+// Exit codes, documented in --help and README.md.
+enum ExitCode { kExitOk = 0, kExitInput = 1, kExitUsage = 2, kExitOutput = 3 };
+
+// Parses argv; an error names the offending option.
+StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv);
+std::string help_text();
+
+}  // namespace lumitex

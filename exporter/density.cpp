@@ -1,0 +1,137 @@
+#include "exporter/density.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "exporter/tonemap.h"
+
+namespace lumitex {
+
+void chart_size_px(const Chart& c, double d, int* w, int* h) {
+  // A small relative slack keeps exact fits (extent * d integral) from rounding up.
+  double fw = c.extent_m.x * d * (1.0 - 1e-12), fh = c.extent_m.y * d * (1.0 - 1e-12);
+  *w = std::max(1, int(std::min(1e9, std::ceil(fw))));
+  *h = std::max(1, int(std::min(1e9, std::ceil(fh))));
+}
+
+namespace {
+
+// Luminance (or illuminance) Y at a vertex from the material's constant factors:
+// the illumination's detail, textures aside (their rule is separate).
+double vertex_y(const Scene& s, const Primitive& pr, const Material& m, uint32_t v, int side, bool illum) {
+  glm::vec3 ef = pr.illuminance_front_lux[v], eb = pr.illuminance_back_lux[v];
+  glm::vec3 seen = side ? eb : ef, through = side ? ef : eb;
+  if (illum) return luminance_y(seen);
+  float kd = m.kd_from_ktd ? 1.0f - m.ktd : m.kd;
+  return luminance_y(m.color * (kd * seen + m.ktd * through) * float(1.0 / M_PI) + m.self_lum_nits);
+}
+
+struct TriangleNeed {
+  double texture = 0.0, detail = 0.0;
+};
+
+TriangleNeed triangle_need(const Scene& s, const SurfaceTriangle& t, int side, bool illum, const DisplayScalar& display,
+                           double tol) {
+  const Primitive& pr = s.primitives[t.prim];
+  const Material& m = s.materials[pr.material];
+  uint32_t v[3] = {pr.indices[3 * t.index], pr.indices[3 * t.index + 1], pr.indices[3 * t.index + 2]};
+  glm::dvec3 p[3];
+  triangle_positions(s, t, p);
+  glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
+  double area = 0.5 * glm::length(glm::cross(e1, e2));
+  TriangleNeed need;
+  if (!(area > 0)) return need;
+
+  if (!illum && m.textured() && !pr.uv0.empty()) {
+    glm::dvec2 a = glm::dvec2(pr.uv0[v[1]] - pr.uv0[v[0]]), b = glm::dvec2(pr.uv0[v[2]] - pr.uv0[v[0]]);
+    double uv_area = 0.5 * std::fabs(a.x * b.y - a.y * b.x);
+    for (int ti : {m.color_texture, m.ktd_texture, m.self_lum_texture}) {
+      if (ti < 0) continue;
+      const Texture& tx = s.textures[ti];
+      double texels = uv_area * tx.width() * tx.height();
+      need.texture = std::max(need.texture, std::sqrt(texels / area));
+    }
+  }
+
+  double y[3], d[3];
+  for (int k = 0; k < 3; ++k) {
+    y[k] = vertex_y(s, pr, m, v[k], side, illum);
+    d[k] = display(y[k]);
+  }
+  // |grad d|^2 = D^T G^-1 D, with G the Gram matrix of the edges and D the value steps.
+  double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
+  double det = g11 * g22 - g12 * g12;
+  double d1 = d[1] - d[0], d2 = d[2] - d[0];
+  if (det > 0) {
+    double grad2 = (g22 * d1 * d1 - 2 * g12 * d1 * d2 + g11 * d2 * d2) / det;
+    if (grad2 > 0) need.detail = std::sqrt(grad2) / (2.0 * tol);
+  }
+  for (int k = 0; k < 3; ++k) {
+    int a = k, b = (k + 1) % 3;
+    double len = glm::length(p[b] - p[a]);
+    double bend = std::fabs(display(0.5 * (y[a] + y[b])) - 0.5 * (d[a] + d[b]));
+    if (bend > tol && len > 0) need.detail = std::max(need.detail, std::sqrt(bend / tol) / len);
+  }
+  return need;
+}
+
+}  // namespace
+
+void choose_densities(const Scene& scene, const Surface& surface, const DensitySettings& st, bool illum,
+                      const DisplayScalar& display, std::vector<Chart>& charts, DensityStats* stats) {
+  const int usable = st.atlas_size - 2 * st.gutter;
+  std::vector<Chart> pending;
+  pending.swap(charts);
+  // Charts are processed in order; a split chart's halves go to the back of the
+  // queue and are handled the same way, so the result is deterministic.
+  for (size_t i = 0; i < pending.size(); ++i) {
+    Chart c = std::move(pending[i]);
+    if (c.wanted_texels_per_metre <= 0.0) {
+      double tex = 0.0, detail = 0.0;
+      for (uint32_t t : c.triangles) {
+        TriangleNeed n = triangle_need(scene, surface.triangles[t], c.side, illum, display, st.tolerance);
+        tex = std::max(tex, n.texture);
+        detail = std::max(detail, n.detail);
+      }
+      c.texture_texels_per_metre = tex;
+      c.detail_texels_per_metre = detail;
+      c.wanted_texels_per_metre = std::max({tex, detail, st.min_texels_per_metre, 1e-9});
+    }
+    double d = c.wanted_texels_per_metre;
+    c.clamps = 0;
+    if (d > st.max_texels_per_metre) { d = st.max_texels_per_metre; c.clamps |= kClampedToMaximum; }
+    int w, h;
+    chart_size_px(c, d, &w, &h);
+    if (w > usable || h > usable) {
+      Chart a, b;
+      if (split_chart(c, &a, &b)) {
+        for (Chart* part : {&a, &b}) {
+          part->wanted_texels_per_metre = c.wanted_texels_per_metre;
+          part->texture_texels_per_metre = c.texture_texels_per_metre;
+          part->detail_texels_per_metre = c.detail_texels_per_metre;
+          pending.push_back(std::move(*part));
+        }
+        if (stats) ++stats->split_to_fit;
+        continue;
+      }
+      // One triangle larger than the atlas: lower its density to fit.
+      double m = std::max(c.extent_m.x, c.extent_m.y);
+      d = std::min(d, usable / m * (1.0 - 1e-9));
+      c.clamps |= kClampedToAtlas;
+      chart_size_px(c, d, &w, &h);
+      w = std::min(w, usable);
+      h = std::min(h, usable);
+    }
+    c.texels_per_metre = d;
+    c.width_px = w;
+    c.height_px = h;
+    if (stats) {
+      if (c.clamps & kClampedToMaximum) ++stats->clamped_to_maximum;
+      if (c.clamps & kClampedToAtlas) ++stats->clamped_to_atlas;
+      if (w == 1 && h == 1) ++stats->collapsed;
+    }
+    charts.push_back(std::move(c));
+  }
+}
+
+}  // namespace lumitex

@@ -1,0 +1,45 @@
+// Texel density per chart (texels per metre), from what the scene needs:
+//  - never below the density of the chart's ordinary textures (the paper's rule);
+//  - high enough for the illumination's detail: the baked texture is sampled
+//    bilinearly, so a piecewise-linear signal is reproduced exactly except at its
+//    kinks, where a gradient jump dg costs about dg*h/4 at texel size h; |dg| is at
+//    most 2|g|, so h <= 2*tol/|g| keeps that error under `tolerance` display units;
+//    and along every edge the tone curve's bend (display value at the midpoint
+//    against the mean of the ends, delta) is resolved when h <= edge * sqrt(tol/delta);
+//  - a chart whose display value is constant (and untextured) collapses to one texel.
+// User bounds clamp it; a chart that does not fit an atlas is split.
+#pragma once
+#include <functional>
+#include <vector>
+
+#include "exporter/charts.h"
+#include "exporter/scene.h"
+
+namespace lumitex {
+
+struct DensitySettings {
+  double min_texels_per_metre = 0.0;     // --texels-per-metre: lower bound for every chart
+  double max_texels_per_metre = 1000.0;  // --max-texels-per-metre: upper bound (1 mm texels)
+  double tolerance = 2.0 / 255.0;        // --detail-tolerance, in display units (sRGB-encoded [0,1])
+  int atlas_size = 2048;
+  int gutter = 2;
+};
+
+struct DensityStats {
+  size_t clamped_to_maximum = 0, clamped_to_atlas = 0, split_to_fit = 0, collapsed = 0;
+};
+
+// `display(y)` maps a luminance (or illuminance, for false colour) to the display
+// value a viewer sees, in [0,1]; the density rule measures detail in its units.
+using DisplayScalar = std::function<double(double)>;
+
+// Sets the densities and texel sizes of every chart; splits charts too large for
+// an atlas (so the vector may grow).
+void choose_densities(const Scene& scene, const Surface& surface, const DensitySettings& settings,
+                      bool quantity_is_illuminance, const DisplayScalar& display, std::vector<Chart>& charts,
+                      DensityStats* stats);
+
+// Texel extent of a chart at a density (gutter excluded), at least 1x1.
+void chart_size_px(const Chart& chart, double texels_per_metre, int* width, int* height);
+
+}  // namespace lumitex

@@ -1,0 +1,79 @@
+// The export pipeline, one flat function a reader can follow top to bottom:
+//   statistics -> display mapping -> charts -> densities -> packing -> bake -> meshes
+// Writers in formats/ take the BakedScene unchanged; atlas images stream to a sink
+// as they are finished, so only a few are in memory at once.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "exporter/bake.h"
+#include "exporter/charts.h"
+#include "exporter/density.h"
+#include "exporter/falsecolor.h"
+#include "exporter/pack.h"
+#include "exporter/report.h"
+#include "exporter/scene.h"
+#include "exporter/status.h"
+#include "exporter/tonemap.h"
+
+namespace lumitex {
+
+struct ExportSettings {
+  ChartSettings charts;
+  DensitySettings density;      // atlas_size and gutter are copied from `pack`
+  PackSettings pack;
+  ToneMapSettings tone;
+  FalseColorQuantity false_color = FalseColorQuantity::None;
+  FalseColorTable false_color_table;  // empty: the default logarithmic scale
+  int threads = 0;                    // 0: all cores
+  size_t stats_samples = size_t(1) << 20;  // area-weighted samples for the scene statistics
+  // Progress: stage name and fraction done; may be called from worker threads.
+  std::function<void(const std::string& stage, double fraction)> progress;
+};
+
+// One output primitive: the triangles of one source node shown with one atlas,
+// on one side. Back-side triangles are wound so their baked side faces the viewer.
+struct OutputPrimitive {
+  int node = -1;
+  int atlas = -1;
+  int side = 0;
+  std::vector<glm::dvec3> positions_m;  // world space
+  std::vector<glm::vec2> uv;            // atlas coordinates, glTF convention (v down, [0,1])
+  std::vector<uint32_t> indices;        // 3 per triangle
+  std::vector<SurfaceTriangle> source;  // per triangle: where it came from
+};
+
+// One finished atlas, handed to the sink (from a worker thread; the sink must be
+// safe to call concurrently for different atlases). The pixels live until it returns.
+struct AtlasImage {
+  int index = 0;
+  int size = 0;                  // width = height, texels
+  const uint8_t* rgb = nullptr;  // size*size*3, sRGB 8-bit, top row first
+};
+using AtlasSink = std::function<Status(const AtlasImage&)>;
+
+struct BakedScene {
+  std::vector<OutputPrimitive> primitives;
+  std::vector<int> atlas_sizes;
+  SceneStats stats;
+  DisplayMapping mapping;        // the tone mapping (or false-colour table) every atlas used
+  FalseColorQuantity false_color = FalseColorQuantity::None;
+  std::vector<Chart> charts;     // placed charts (for tests and tools)
+  Surface surface;
+  Report report;
+};
+
+StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settings, const AtlasSink& sink);
+
+// Scene statistics from deterministic area-weighted samples (stage 1).
+SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_t sample_budget);
+
+// The output meshes of placed charts (the last stage), in a fixed order.
+std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const Surface& surface,
+                                                     const std::vector<Chart>& charts,
+                                                     const std::vector<int>& atlas_sizes, int gutter);
+
+}  // namespace lumitex

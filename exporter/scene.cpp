@@ -1,0 +1,105 @@
+#include "exporter/scene.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace lumitex {
+
+size_t Scene::triangle_count() const {
+  size_t n = 0;
+  for (const Primitive& p : primitives) n += p.triangle_count();
+  return n;
+}
+
+void build_mips(Texture& t) {
+  t.levels.resize(1);
+  while (t.levels.back().width > 1 || t.levels.back().height > 1) {
+    const TextureLevel& src = t.levels.back();
+    TextureLevel dst;
+    dst.width = std::max(1, src.width / 2);
+    dst.height = std::max(1, src.height / 2);
+    dst.texels.resize(size_t(dst.width) * dst.height);
+    // Box filter over the 2x2 (or 2x1 / 1x2, odd edges folded in) source block.
+    for (int y = 0; y < dst.height; ++y)
+      for (int x = 0; x < dst.width; ++x) {
+        glm::vec4 sum(0.0f);
+        int n = 0;
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            int sx = std::min(src.width - 1, 2 * x + dx), sy = std::min(src.height - 1, 2 * y + dy);
+            sum += src.texels[size_t(sy) * src.width + sx];
+            ++n;
+          }
+        dst.texels[size_t(y) * dst.width + x] = sum / float(n);
+      }
+    t.levels.push_back(std::move(dst));
+  }
+}
+
+static std::string where(const Scene& s, const Primitive& p) {
+  std::ostringstream o;
+  o << s.source << ": mesh '" << p.mesh_name << "' (" << p.mesh << ") primitive " << p.primitive;
+  return o.str();
+}
+
+static bool bad_lux(const glm::vec3& e) {
+  for (int c = 0; c < 3; ++c)
+    if (!std::isfinite(e[c]) || e[c] < 0.0f) return true;
+  return false;
+}
+
+Status validate_scene(const Scene& s) {
+  for (size_t t = 0; t < s.textures.size(); ++t) {
+    const Texture& tx = s.textures[t];
+    if (tx.levels.empty() || tx.width() <= 0 || tx.height() <= 0 ||
+        tx.levels[0].texels.size() != size_t(tx.width()) * tx.height())
+      return Status::error(s.source + ": texture '" + tx.name + "' has no decoded image");
+  }
+  for (const Material& m : s.materials) {
+    for (int ti : {m.color_texture, m.ktd_texture, m.self_lum_texture})
+      if (ti >= int(s.textures.size())) return Status::error(s.source + ": material '" + m.name + "' names a missing texture");
+  }
+  for (const Primitive& p : s.primitives) {
+    size_t n = p.positions_m.size();
+    if (p.material < 0 || p.material >= int(s.materials.size())) return Status::error(where(s, p) + ": no material");
+    if (p.illuminance_front_lux.size() != n || p.illuminance_back_lux.size() != n)
+      return Status::error(where(s, p) + ": illuminance attributes do not match POSITION's count");
+    if (!p.uv0.empty() && p.uv0.size() != n) return Status::error(where(s, p) + ": TEXCOORD_0 does not match POSITION's count");
+    if (!p.uv1.empty() && p.uv1.size() != n) return Status::error(where(s, p) + ": TEXCOORD_1 does not match POSITION's count");
+    if (p.indices.size() % 3) return Status::error(where(s, p) + ": index count is not a multiple of 3");
+    if (s.materials[p.material].textured() && p.uv0.empty())
+      return Status::error(where(s, p) + ": material '" + s.materials[p.material].name + "' is textured but the primitive has no TEXCOORD_0");
+    for (size_t i = 0; i < p.indices.size(); ++i)
+      if (p.indices[i] >= n) {
+        std::ostringstream o;
+        o << where(s, p) << ": index " << p.indices[i] << " at position " << i << " is out of range (" << n << " vertices)";
+        return Status::error(o.str());
+      }
+    for (size_t v = 0; v < n; ++v) {
+      const glm::dvec3& q = p.positions_m[v];
+      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) {
+        std::ostringstream o;
+        o << where(s, p) << ": POSITION of vertex " << v << " is not finite";
+        return Status::error(o.str());
+      }
+      for (int side = 0; side < 2; ++side) {
+        const glm::vec3& e = side ? p.illuminance_back_lux[v] : p.illuminance_front_lux[v];
+        if (bad_lux(e)) {
+          std::ostringstream o;
+          o << where(s, p) << ": " << (side ? "_ILLUMINANCE_BACK" : "_ILLUMINANCE_FRONT") << " of vertex " << v
+            << " is " << e.x << ", " << e.y << ", " << e.z << " (must be finite and >= 0 lux)";
+          return Status::error(o.str());
+        }
+      }
+      for (const auto* uv : {&p.uv0, &p.uv1})
+        if (!uv->empty() && (!std::isfinite((*uv)[v].x) || !std::isfinite((*uv)[v].y))) {
+          std::ostringstream o;
+          o << where(s, p) << ": " << (uv == &p.uv0 ? "TEXCOORD_0" : "TEXCOORD_1") << " of vertex " << v << " is not finite";
+          return Status::error(o.str());
+        }
+    }
+  }
+  return Status();
+}
+
+}  // namespace lumitex

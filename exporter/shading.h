@@ -1,0 +1,47 @@
+// The paper's luminance at a point of a triangle (section 2.2):
+//   L = color * (kd * E+ + ktd * E-) / pi + SelfLum          (front)
+//   L = color * (kd * E- + ktd * E+) / pi + SelfLum          (back of a double-sided surface)
+// with E+/E- interpolated linearly from the vertices and textures sampled at the
+// interpolated TEXCOORD_0. Or, for false colour of illuminance, the illuminance on
+// the side being shown.
+#pragma once
+#include <glm/glm.hpp>
+
+#include "exporter/charts.h"
+#include "exporter/scene.h"
+
+namespace lumitex {
+
+enum class BakeQuantity { Luminance, Illuminance };
+
+class TriangleShader {
+public:
+  TriangleShader(const Scene& scene, const SurfaceTriangle& tri, int side, BakeQuantity quantity);
+
+  // Value at barycentric coordinates (b1, b2) for corners 1 and 2 (b0 = 1 - b1 - b2),
+  // sampling textures at mip level lod[i] for texture slot i (color, ktd, SelfLum).
+  glm::vec3 eval(double b1, double b2) const;
+
+  // True when the value is linear over the triangle (no texture involved): then it
+  // equals the interpolation of vertex_value(), which the bake's fast path uses.
+  bool linear() const { return linear_; }
+  glm::vec3 vertex_value(int k) const { return vertex_value_[k]; }
+
+  // Per texture slot: source texels per unit of uv0 area, for the footprint filter.
+  // Set the mip level of each slot from the ratio of output texel area to uv0 area.
+  void set_footprint(double output_texels_per_uv0_area);
+  const Material& material() const { return *material_; }
+
+private:
+  const Scene* scene_;
+  const Material* material_;
+  int side_;
+  BakeQuantity quantity_;
+  bool linear_;
+  glm::vec2 uv0_[3]{};
+  glm::vec3 e_front_[3], e_back_[3];
+  glm::vec3 vertex_value_[3];
+  float lod_[3] = {0, 0, 0};
+};
+
+}  // namespace lumitex

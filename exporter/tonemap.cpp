@@ -1,0 +1,125 @@
+#include "exporter/tonemap.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace lumitex {
+
+const char* to_string(ToneOperator op) {
+  switch (op) {
+    case ToneOperator::Reinhard: return "reinhard";
+    case ToneOperator::Ward: return "ward";
+    case ToneOperator::Linear: return "linear";
+    case ToneOperator::Aces: return "aces";
+  }
+  return "?";
+}
+
+bool parse_tone_operator(const std::string& name, ToneOperator* op) {
+  for (ToneOperator o : {ToneOperator::Reinhard, ToneOperator::Ward, ToneOperator::Linear, ToneOperator::Aces})
+    if (name == to_string(o)) { *op = o; return true; }
+  return false;
+}
+
+ToneMapper make_tone_mapper(const ToneMapSettings& s, const SceneStats& stats) {
+  ToneMapper m;
+  m.op = s.op;
+  m.log_average_nits = std::max(stats.log_average_nits, 1e-9);
+  m.key = s.key > 0 ? s.key : 0.18;
+  m.display_max_nits = s.display_max_nits > 0 ? s.display_max_nits : 100.0;
+  switch (s.op) {
+    case ToneOperator::Reinhard:
+      m.scale = m.key / m.log_average_nits;
+      // Reinhard et al. 2002: by default the white point is the scene's maximum
+      // luminance, so the brightest point maps exactly to display white.
+      m.white_nits = s.white_nits > 0 ? s.white_nits : std::max(stats.max_nits, 1e-9);
+      break;
+    case ToneOperator::Ward: {
+      // Ward 1994: sf = [(1.219 + (Ldmax/2)^0.4) / (1.219 + Lwa^0.4)]^2.5 maps world
+      // nits to display nits; divided by Ldmax it gives display-linear values.
+      double num = 1.219 + std::pow(m.display_max_nits / 2.0, 0.4);
+      double den = 1.219 + std::pow(m.log_average_nits, 0.4);
+      m.ward_sf = std::pow(num / den, 2.5);
+      m.scale = m.ward_sf / m.display_max_nits;
+      break;
+    }
+    case ToneOperator::Linear:
+    case ToneOperator::Aces:
+      m.scale = s.exposure > 0 ? s.exposure : m.key / m.log_average_nits;
+      break;
+  }
+  return m;
+}
+
+static inline double aces_fit(double x) {
+  // Narkowicz 2015, a fit of the ACES reference rendering transform.
+  return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14);
+}
+
+double ToneMapper::map_y(double y) const {
+  if (!(y > 0)) return 0.0;
+  switch (op) {
+    case ToneOperator::Reinhard: {
+      double ls = scale * y, lw = scale * white_nits;
+      return ls * (1.0 + ls / (lw * lw)) / (1.0 + ls);
+    }
+    case ToneOperator::Ward:
+    case ToneOperator::Linear: return scale * y;
+    case ToneOperator::Aces: return aces_fit(scale * y);
+  }
+  return 0.0;
+}
+
+glm::vec3 ToneMapper::map(const glm::vec3& rgb) const {
+  switch (op) {
+    case ToneOperator::Reinhard: {
+      // Compress the luminance, keep the chromaticity: rgb * Ld / Y.
+      double y = luminance_y(rgb);
+      if (!(y > 0)) return glm::vec3(0.0f);
+      return rgb * float(map_y(y) / y);
+    }
+    case ToneOperator::Ward:
+    case ToneOperator::Linear: return rgb * float(scale);
+    case ToneOperator::Aces:
+      return glm::vec3(aces_fit(scale * rgb.r), aces_fit(scale * rgb.g), aces_fit(scale * rgb.b));
+  }
+  return glm::vec3(0.0f);
+}
+
+float SrgbEncoder::srgb_from_linear(float c) {
+  if (!(c > 0.0f)) return 0.0f;
+  if (c >= 1.0f) return 1.0f;
+  return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+float SrgbEncoder::linear_from_srgb(float e) {
+  if (!(e > 0.0f)) return 0.0f;
+  if (e >= 1.0f) return 1.0f;
+  return e <= 0.04045f ? e / 12.92f : std::pow((e + 0.055f) / 1.055f, 2.4f);
+}
+
+SrgbEncoder::SrgbEncoder() : lut_(kLutSize + 1) {
+  for (int i = 0; i <= kLutSize; ++i) lut_[i] = 255.0f * srgb_from_linear(float(i) / kLutSize);
+}
+
+// Bayer 8x8 thresholds, (b + 0.5) / 64.
+static const uint8_t kBayer8[64] = {
+    0, 32, 8, 40, 2, 34, 10, 42, 48, 16, 56, 24, 50, 18, 58, 26, 12, 44, 4, 36, 14, 46, 6, 38,
+    60, 28, 52, 20, 62, 30, 54, 22, 3, 35, 11, 43, 1, 33, 9, 41, 51, 19, 59, 27, 49, 17, 57, 25,
+    15, 47, 7, 39, 13, 45, 5, 37, 63, 31, 55, 23, 61, 29, 53, 21};
+
+uint8_t SrgbEncoder::encode(float c, int px, int py) const {
+  if (!(c > 0.0f)) return 0;
+  if (c >= 1.0f) return 255;
+  // The sRGB curve is steep near 0; the exact toe keeps the LUT's error there small.
+  float f = c * kLutSize;
+  int i = int(f);
+  float t = f - float(i);
+  float v = c < 0.0031308f ? 255.0f * 12.92f * c : lut_[i] + t * (lut_[i + 1] - lut_[i]);
+  float d = (kBayer8[(py & 7) * 8 + (px & 7)] + 0.5f) / 64.0f;
+  int q = int(v + d);
+  return uint8_t(std::min(q, 255));
+}
+
+}  // namespace lumitex

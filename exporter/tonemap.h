@@ -1,0 +1,76 @@
+// Mapping luminance to display values (paper 2.3), with parameters computed once
+// for the whole scene so every atlas and both writers agree.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace lumitex {
+
+enum class ToneOperator { Reinhard, Ward, Linear, Aces };
+const char* to_string(ToneOperator op);
+bool parse_tone_operator(const std::string& name, ToneOperator* op);
+
+// Photometric luminance (CIE Y) of linear Rec.709/sRGB primaries.
+inline float luminance_y(const glm::vec3& rgb) { return 0.2126f * rgb.r + 0.7152f * rgb.g + 0.0722f * rgb.b; }
+
+// What the user asked for; a negative value means "compute it from the scene".
+struct ToneMapSettings {
+  ToneOperator op = ToneOperator::Reinhard;
+  double key = -1.0;               // Reinhard/linear/ACES: the log-average maps to this (default 0.18)
+  double white_nits = -1.0;        // Reinhard: luminance that maps to display white (default: scene maximum)
+  double exposure = -1.0;          // linear/ACES: display value per nit (default key / log-average)
+  double display_max_nits = 100.0; // Ward: the display's maximum luminance
+};
+
+// Area-weighted statistics of the scene's luminance (nits) and illuminance on the
+// visible sides (lux), from deterministic samples over every surface.
+struct SceneStats {
+  double area_m2 = 0.0;
+  size_t samples = 0;
+  double log_average_nits = 0.0;  // exp(mean(log(delta + Y))), delta = 1e-4 nits
+  double max_nits = 0.0;
+  double max_lux = 0.0;
+  // Area-weighted percentiles of Y: index 0..4 = 1st, 5th, 50th, 95th, 99th.
+  std::array<double, 5> luminance_percentiles_nits{};
+  std::array<double, 5> illuminance_percentiles_lux{};
+  double min_positive_nits = 0.0, min_positive_lux = 0.0;
+};
+
+// The resolved operator: everything needed to map one texel.
+struct ToneMapper {
+  ToneOperator op = ToneOperator::Reinhard;
+  double log_average_nits = 1.0;
+  double key = 0.18;
+  double scale = 1.0;        // nits -> operator input (Reinhard: key/Lavg; linear/ACES: exposure; Ward: sf/Ldmax)
+  double white_nits = 0.0;   // Reinhard only; +inf when disabled
+  double ward_sf = 0.0;      // Ward only: the contrast-based scale factor, display nits per world nit
+  double display_max_nits = 100.0;
+
+  // Display-linear RGB; may exceed 1 (the caller clips and counts).
+  glm::vec3 map(const glm::vec3& nits) const;
+  // Same on the luminance alone (for density decisions).
+  double map_y(double nits) const;
+};
+
+ToneMapper make_tone_mapper(const ToneMapSettings& settings, const SceneStats& stats);
+
+// Display-linear [0,1] to sRGB-encoded 8 bits, with an 8x8 ordered dither keyed by
+// the atlas pixel, so banding breaks up and output stays deterministic. 0 maps to
+// 0 and anything >= 1 to 255 exactly.
+class SrgbEncoder {
+public:
+  SrgbEncoder();
+  uint8_t encode(float linear, int px, int py) const;
+  static float srgb_from_linear(float linear);  // exact curve, for tests and the LUT
+  static float linear_from_srgb(float encoded);
+
+private:
+  static constexpr int kLutSize = 4096;
+  std::vector<float> lut_;  // kLutSize + 1 samples of 255 * srgb(i / kLutSize)
+};
+
+}  // namespace lumitex

@@ -1,0 +1,122 @@
+#include "formats/export_job.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+
+#include "formats/false_color_table.h"
+#include "formats/gltf_reader.h"
+#include "formats/image_io.h"
+#include "formats/output_dir.h"
+#include "formats/report_json.h"
+
+namespace lumitex {
+
+namespace {
+
+std::string atlas_name(const std::string& stem, int index, int count) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%0*d", count > 100 ? 3 : 2, index);
+  return stem + "_atlas_" + buf + ".png";
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+ExportOutcome run_export(const ExportJob& job) {
+  ExportOutcome out;
+  auto fail = [&](JobFailure f, Status s) { out.failure = f; out.status = std::move(s); return out; };
+  auto log = [&](const std::string& s) { if (job.log) job.log(s); };
+  ExportSettings settings = job.settings;
+
+  if (!job.false_color_table_path.empty()) {
+    StatusOr<FalseColorTable> t = read_false_color_table(job.false_color_table_path);
+    if (!t.ok()) return fail(JobFailure::Input, t.status());
+    settings.false_color_table = t.take();
+  }
+
+  auto t_read = std::chrono::steady_clock::now();
+  log("reading " + job.input);
+  StatusOr<Scene> scene_or = read_gltf(job.input);
+  if (!scene_or.ok()) return fail(JobFailure::Input, scene_or.status());
+  const Scene& scene = scene_or.value();
+  double read_s = seconds_since(t_read);
+  log("read " + std::to_string(scene.triangle_count()) + " triangles, " + std::to_string(scene.textures.size()) +
+      " textures in " + std::to_string(read_s) + " s");
+
+  StatusOr<OutputDir> dir_or = OutputDir::open(job.output_dir);
+  if (!dir_or.ok()) return fail(JobFailure::Output, dir_or.status());
+  OutputDir& dir = dir_or.value();
+  const std::string stem = std::filesystem::path(job.input).stem().string();
+
+  // Atlases are encoded as soon as each is baked, on the thread that baked it.
+  std::mutex names_mutex;
+  std::vector<std::string> atlas_files;
+  std::vector<std::pair<int, std::string>> paths;
+  double encode_cpu_s = 0;
+  int n_atlases_hint = 0;
+  PngOptions png;
+  png.compression_level = job.png_level;
+  settings.progress = [&](const std::string& stage, double f) {
+    if (stage == "bake" && f > 0) {
+      std::lock_guard<std::mutex> l(names_mutex);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "bake %3.0f%%", 100 * f);
+      log(buf);
+    } else if (f == 0) {
+      std::lock_guard<std::mutex> l(names_mutex);
+      log(stage);
+    }
+  };
+  AtlasSink sink = [&](const AtlasImage& img) -> Status {
+    std::string name = atlas_name(stem, img.index, std::max(n_atlases_hint, img.index + 1));
+    std::string path;
+    {
+      std::lock_guard<std::mutex> l(names_mutex);
+      path = dir.path_for(name);
+      paths.emplace_back(img.index, name);
+    }
+    auto t0 = std::chrono::steady_clock::now();
+    Status s = write_png_rgb(path, img.size, img.size, img.rgb, png);
+    std::lock_guard<std::mutex> l(names_mutex);
+    encode_cpu_s += seconds_since(t0);
+    return s;
+  };
+
+  StatusOr<BakedScene> baked_or = bake_scene(scene, settings, sink);
+  if (!baked_or.ok()) return fail(JobFailure::Input, baked_or.status());
+  BakedScene& baked = baked_or.value();
+  baked.report.timings_s.insert(baked.report.timings_s.begin(), {"read", read_s});
+  baked.report.timings_s.emplace_back("png_encode_cpu_within_bake", encode_cpu_s);
+
+  ReportFiles files;
+  files.atlases.resize(baked.atlas_sizes.size());
+  for (const auto& p : paths) files.atlases[p.first] = p.second;
+  files.png_compression_level = job.png_level;
+  if (baked.mapping.false_color) {
+    RgbImage legend = render_legend(baked.mapping.table, baked.false_color);
+    files.legend = stem + "_legend.png";
+    Status s = write_png_rgb(dir.path_for(files.legend), legend.width, legend.height, legend.pixels.data(), png);
+    if (!s.ok()) return fail(JobFailure::Output, s);
+  }
+  std::string report_name = stem + ".report.json";
+  {
+    std::ofstream f(dir.path_for(report_name), std::ios::binary);
+    f << report_to_json(baked, settings, files);
+    if (!f) return fail(JobFailure::Output, Status::error(job.output_dir + "/" + report_name + ": cannot write"));
+  }
+  Status c = dir.commit(scene.input_files);
+  if (!c.ok()) return fail(JobFailure::Output, c);
+  out.written = files.atlases;
+  if (!files.legend.empty()) out.written.push_back(files.legend);
+  out.written.push_back(report_name);
+  out.warnings = baked.report.warnings;
+  return out;
+}
+
+}  // namespace lumitex

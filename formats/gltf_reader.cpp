@@ -1,0 +1,393 @@
+#include "formats/gltf_reader.h"
+
+#include "formats/tinygltf.h"
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "formats/image_io.h"
+
+namespace lumitex {
+
+namespace {
+
+// tinygltf hands every image's bytes here; decoding happens later, with OpenImageIO.
+bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+  image->image.assign(bytes, bytes + size);
+  image->width = image->height = -1;  // still encoded
+  return true;
+}
+
+struct Reader {
+  std::string path;
+  tinygltf::Model model;
+  Scene scene;
+  std::map<std::pair<int, bool>, int> texture_cache;  // (glTF texture, sRGB) -> Scene texture
+
+  std::string prim_where(int mesh, int prim) const {
+    std::ostringstream o;
+    o << path << ": mesh '" << model.meshes[mesh].name << "' (" << mesh << ") primitive " << prim;
+    return o.str();
+  }
+
+  // Reads an accessor into doubles, `ncomp` per element, checking it against its buffer.
+  Status read_accessor(int index, const std::string& where, const std::string& what, int want_type,
+                       std::vector<double>* out, bool* is_float = nullptr) {
+    if (index < 0 || index >= int(model.accessors.size()))
+      return Status::error(where + ": " + what + " names accessor " + std::to_string(index) + ", which does not exist");
+    const tinygltf::Accessor& acc = model.accessors[index];
+    int ncomp = tinygltf::GetNumComponentsInType(acc.type);
+    if (want_type >= 0 && acc.type != want_type)
+      return Status::error(where + ": " + what + " has accessor type with " + std::to_string(ncomp) +
+                           " components, expected " + std::to_string(tinygltf::GetNumComponentsInType(want_type)));
+    if (acc.sparse.isSparse) return Status::error(where + ": " + what + " uses a sparse accessor, which lumitex does not read");
+    int csize = tinygltf::GetComponentSizeInBytes(acc.componentType);
+    if (ncomp <= 0 || csize <= 0) return Status::error(where + ": " + what + " has an invalid component type");
+    if (is_float) *is_float = acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
+    out->assign(acc.count * size_t(ncomp), 0.0);
+    if (acc.count == 0) return Status();
+    if (acc.bufferView < 0 || acc.bufferView >= int(model.bufferViews.size()))
+      return Status::error(where + ": " + what + " has no buffer view");
+    const tinygltf::BufferView& bv = model.bufferViews[acc.bufferView];
+    if (bv.buffer < 0 || bv.buffer >= int(model.buffers.size())) return Status::error(where + ": " + what + "'s buffer view names no buffer");
+    const std::vector<unsigned char>& buf = model.buffers[bv.buffer].data;
+    size_t elem = size_t(ncomp) * csize;
+    size_t stride = bv.byteStride ? bv.byteStride : elem;
+    size_t begin = bv.byteOffset + acc.byteOffset;
+    // Checked in this order so that absurd counts cannot overflow.
+    if (bv.byteOffset + bv.byteLength > buf.size() || acc.byteOffset > bv.byteLength ||
+        acc.count > (bv.byteLength - acc.byteOffset) / stride + 1 ||
+        acc.byteOffset + stride * (acc.count - 1) + elem > bv.byteLength)
+      return Status::error(where + ": " + what + " (accessor " + std::to_string(index) + ", " + std::to_string(acc.count) +
+                           " elements) reaches past the end of its buffer");
+    const unsigned char* base = buf.data() + begin;
+    for (size_t i = 0; i < acc.count; ++i)
+      for (int c = 0; c < ncomp; ++c) {
+        const unsigned char* p = base + i * stride + size_t(c) * csize;
+        double v = 0;
+        switch (acc.componentType) {
+          case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); v = f; break; }
+          case TINYGLTF_COMPONENT_TYPE_DOUBLE: { double d; std::memcpy(&d, p, 8); v = d; break; }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *p; if (acc.normalized) v /= 255.0; break;
+          case TINYGLTF_COMPONENT_TYPE_BYTE: { int8_t b; std::memcpy(&b, p, 1); v = b; if (acc.normalized) v = std::max(v / 127.0, -1.0); break; }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t s; std::memcpy(&s, p, 2); v = s; if (acc.normalized) v /= 65535.0; break; }
+          case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t s; std::memcpy(&s, p, 2); v = s; if (acc.normalized) v = std::max(v / 32767.0, -1.0); break; }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t u; std::memcpy(&u, p, 4); v = u; break; }
+          case TINYGLTF_COMPONENT_TYPE_INT: { int32_t u; std::memcpy(&u, p, 4); v = u; break; }
+          default: return Status::error(where + ": " + what + " has an unknown component type");
+        }
+        (*out)[i * ncomp + c] = v;
+      }
+    return Status();
+  }
+
+  StatusOr<int> texture(int gltf_texture, bool srgb, const std::string& where) {
+    auto key = std::make_pair(gltf_texture, srgb);
+    auto it = texture_cache.find(key);
+    if (it != texture_cache.end()) return it->second;
+    if (gltf_texture < 0 || gltf_texture >= int(model.textures.size()))
+      return Status::error(where + " names texture " + std::to_string(gltf_texture) + ", which does not exist");
+    const tinygltf::Texture& t = model.textures[gltf_texture];
+    int source = t.source;
+    if (source < 0) {
+      // KHR_texture_basisu / EXT_texture_webp may carry the source.
+      for (const auto& ext : t.extensions)
+        if (ext.second.Has("source")) source = ext.second.Get("source").GetNumberAsInt();
+    }
+    if (source < 0 || source >= int(model.images.size()))
+      return Status::error(where + ": texture " + std::to_string(gltf_texture) + " has no image");
+    const tinygltf::Image& img = model.images[source];
+    std::string name = img.uri.empty() ? (img.name.empty() ? "image " + std::to_string(source) : img.name) : img.uri;
+    if (img.image.empty()) return Status::error(path + ": image '" + name + "' is missing or empty");
+    StatusOr<TextureLevel> lv = decode_image(name, img.image, srgb);
+    if (!lv.ok()) return Status::error(path + ": " + lv.status().message());
+    Texture tex;
+    tex.name = name;
+    tex.levels.push_back(lv.take());
+    if (t.sampler >= 0 && t.sampler < int(model.samplers.size())) {
+      auto wrap = [](int w) {
+        return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE ? Wrap::ClampToEdge
+             : w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT ? Wrap::MirroredRepeat : Wrap::Repeat;
+      };
+      tex.wrap_s = wrap(model.samplers[t.sampler].wrapS);
+      tex.wrap_t = wrap(model.samplers[t.sampler].wrapT);
+    }
+    build_mips(tex);
+    int id = int(scene.textures.size());
+    scene.textures.push_back(std::move(tex));
+    texture_cache[key] = id;
+    return id;
+  }
+
+  Status texture_info(int index, int texcoord, bool srgb, const std::string& where, int* out) {
+    if (index < 0) return Status();
+    if (texcoord != 0)
+      return Status::error(where + " uses TEXCOORD_" + std::to_string(texcoord) + "; lumitex reads material textures from TEXCOORD_0 only");
+    StatusOr<int> t = texture(index, srgb, where);
+    if (!t.ok()) return t.status();
+    *out = t.value();
+    return Status();
+  }
+
+  Status read_material(int index, Material* m) {
+    const tinygltf::Material& g = model.materials[index];
+    std::string where = path + ": material '" + g.name + "' (" + std::to_string(index) + ")";
+    m->name = g.name.empty() ? "material " + std::to_string(index) : g.name;
+    const auto& pbr = g.pbrMetallicRoughness;
+    for (int c = 0; c < 3; ++c) m->color[c] = float(pbr.baseColorFactor[c]);
+    LUMITEX_RETURN_IF_ERROR(texture_info(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord, true,
+                                         where + " baseColorTexture", &m->color_texture));
+    bool specular = pbr.metallicFactor > 0.0 || pbr.metallicRoughnessTexture.index >= 0 ||
+                    g.extensions.count("KHR_materials_specular") || g.extensions.count("KHR_materials_clearcoat");
+    if (specular)
+      scene.warnings.push_back(where + " is metallic or specular; lumitex models diffuse light only and treats it as diffuse");
+    m->ktd = 0.0f;
+    bool have_ktd = false;
+    auto dt = g.extensions.find("KHR_materials_diffuse_transmission");
+    if (dt != g.extensions.end()) {
+      have_ktd = true;
+      m->ktd = dt->second.Has("diffuseTransmissionFactor") ? float(dt->second.Get("diffuseTransmissionFactor").GetNumberAsDouble()) : 0.0f;
+      if (dt->second.Has("diffuseTransmissionTexture")) {
+        const tinygltf::Value& ti = dt->second.Get("diffuseTransmissionTexture");
+        int tc = ti.Has("texCoord") ? ti.Get("texCoord").GetNumberAsInt() : 0;
+        LUMITEX_RETURN_IF_ERROR(texture_info(ti.Get("index").GetNumberAsInt(), tc, false,
+                                             where + " diffuseTransmissionTexture", &m->ktd_texture));
+      }
+    }
+    const tinygltf::Value* lx = nullptr;
+    if (g.extras.IsObject() && g.extras.Has("lumitex")) lx = &g.extras.Get("lumitex");
+    if (!have_ktd && lx && lx->Has("ktd")) m->ktd = float(lx->Get("ktd").GetNumberAsDouble());
+    if (lx && lx->Has("kd")) { m->kd = float(lx->Get("kd").GetNumberAsDouble()); m->kd_from_ktd = false; }
+    else { m->kd = 1.0f - m->ktd; m->kd_from_ktd = true; }
+    if (!(m->ktd >= 0.0f && m->ktd <= 1.0f) || !(m->kd >= 0.0f && m->kd <= 1.0f))
+      return Status::error(where + ": kd and ktd must lie in [0, 1] (kd " + std::to_string(m->kd) + ", ktd " + std::to_string(m->ktd) + ")");
+    double strength = 1.0;
+    auto es = g.extensions.find("KHR_materials_emissive_strength");
+    if (es != g.extensions.end() && es->second.Has("emissiveStrength"))
+      strength = es->second.Get("emissiveStrength").GetNumberAsDouble();
+    for (int c = 0; c < 3; ++c) m->self_lum_nits[c] = float(g.emissiveFactor[c] * strength);
+    LUMITEX_RETURN_IF_ERROR(texture_info(g.emissiveTexture.index, g.emissiveTexture.texCoord, true,
+                                         where + " emissiveTexture", &m->self_lum_texture));
+    m->double_sided = g.doubleSided;
+    for (int c = 0; c < 3; ++c)
+      if (!std::isfinite(m->color[c]) || !std::isfinite(m->self_lum_nits[c]) || m->self_lum_nits[c] < 0)
+        return Status::error(where + ": colour and emission must be finite and non-negative");
+    return Status();
+  }
+
+  Status read_primitive(int mesh_index, int prim_index, int node, const glm::dmat4& world, bool mirrored,
+                        Primitive* out, bool* skipped) {
+    const tinygltf::Primitive& gp = model.meshes[mesh_index].primitives[prim_index];
+    std::string where = prim_where(mesh_index, prim_index);
+    *skipped = false;
+    if (gp.mode == TINYGLTF_MODE_POINTS || gp.mode == TINYGLTF_MODE_LINE || gp.mode == TINYGLTF_MODE_LINE_LOOP ||
+        gp.mode == TINYGLTF_MODE_LINE_STRIP) {
+      scene.warnings.push_back(where + ": points or lines skipped (no surface to light)");
+      *skipped = true;
+      return Status();
+    }
+    if (gp.mode != TINYGLTF_MODE_TRIANGLES && gp.mode != TINYGLTF_MODE_TRIANGLE_STRIP && gp.mode != TINYGLTF_MODE_TRIANGLE_FAN && gp.mode != -1)
+      return Status::error(where + ": unknown primitive mode " + std::to_string(gp.mode));
+    auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };
+    int a_pos = attr("POSITION"), a_front = attr("_ILLUMINANCE_FRONT"), a_back = attr("_ILLUMINANCE_BACK");
+    if (a_pos < 0) return Status::error(where + ": no POSITION attribute");
+    if (a_front < 0) return Status::error(where + ": no _ILLUMINANCE_FRONT attribute (lux per vertex; see docs/USAGE.md)");
+    std::vector<double> pos, front, back, uv0, uv1;
+    bool is_float = false;
+    LUMITEX_RETURN_IF_ERROR(read_accessor(a_pos, where, "POSITION", TINYGLTF_TYPE_VEC3, &pos));
+    LUMITEX_RETURN_IF_ERROR(read_accessor(a_front, where, "_ILLUMINANCE_FRONT", TINYGLTF_TYPE_VEC3, &front, &is_float));
+    if (!is_float) return Status::error(where + ": _ILLUMINANCE_FRONT must be VEC3 FLOAT");
+    size_t n = pos.size() / 3;
+    if (front.size() != pos.size()) return Status::error(where + ": _ILLUMINANCE_FRONT has " + std::to_string(front.size() / 3) + " elements, POSITION " + std::to_string(n));
+    if (a_back >= 0) {
+      LUMITEX_RETURN_IF_ERROR(read_accessor(a_back, where, "_ILLUMINANCE_BACK", TINYGLTF_TYPE_VEC3, &back, &is_float));
+      if (!is_float) return Status::error(where + ": _ILLUMINANCE_BACK must be VEC3 FLOAT");
+      if (back.size() != pos.size()) return Status::error(where + ": _ILLUMINANCE_BACK has " + std::to_string(back.size() / 3) + " elements, POSITION " + std::to_string(n));
+    }
+    if (attr("TEXCOORD_0") >= 0) {
+      LUMITEX_RETURN_IF_ERROR(read_accessor(attr("TEXCOORD_0"), where, "TEXCOORD_0", TINYGLTF_TYPE_VEC2, &uv0));
+      if (uv0.size() / 2 != n) return Status::error(where + ": TEXCOORD_0 and POSITION differ in count");
+    }
+    if (attr("TEXCOORD_1") >= 0) {
+      LUMITEX_RETURN_IF_ERROR(read_accessor(attr("TEXCOORD_1"), where, "TEXCOORD_1", TINYGLTF_TYPE_VEC2, &uv1));
+      if (uv1.size() / 2 != n) return Status::error(where + ": TEXCOORD_1 and POSITION differ in count");
+    }
+    std::vector<uint32_t> idx;
+    if (gp.indices >= 0) {
+      std::vector<double> raw;
+      LUMITEX_RETURN_IF_ERROR(read_accessor(gp.indices, where, "indices", TINYGLTF_TYPE_SCALAR, &raw));
+      int ct = model.accessors[gp.indices].componentType;
+      if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+        return Status::error(where + ": indices must be unsigned integers");
+      idx.reserve(raw.size());
+      for (size_t i = 0; i < raw.size(); ++i) {
+        if (raw[i] >= double(n)) {
+          std::ostringstream o;
+          o << where << ": index " << uint64_t(raw[i]) << " at position " << i << " is out of range (" << n << " vertices)";
+          return Status::error(o.str());
+        }
+        idx.push_back(uint32_t(raw[i]));
+      }
+    } else {
+      for (size_t i = 0; i < n; ++i) idx.push_back(uint32_t(i));
+    }
+    // Strips and fans become lists, keeping every triangle counter-clockwise.
+    std::vector<uint32_t> tris;
+    if (gp.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+      for (size_t i = 2; i < idx.size(); ++i) {
+        if (i % 2 == 0) tris.insert(tris.end(), {idx[i - 2], idx[i - 1], idx[i]});
+        else tris.insert(tris.end(), {idx[i - 1], idx[i - 2], idx[i]});
+      }
+    } else if (gp.mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+      for (size_t i = 2; i < idx.size(); ++i) tris.insert(tris.end(), {idx[0], idx[i - 1], idx[i]});
+    } else {
+      if (idx.size() % 3) return Status::error(where + ": " + std::to_string(idx.size()) + " indices is not a whole number of triangles");
+      tris = std::move(idx);
+    }
+    if (mirrored)  // a mirroring transform turns counter-clockwise into clockwise
+      for (size_t t = 0; t + 2 < tris.size(); t += 3) std::swap(tris[t + 1], tris[t + 2]);
+
+    out->mesh_name = model.meshes[mesh_index].name;
+    out->mesh = mesh_index;
+    out->primitive = prim_index;
+    out->node = node;
+    out->indices = std::move(tris);
+    out->positions_m.resize(n);
+    out->illuminance_front_lux.resize(n);
+    out->illuminance_back_lux.assign(n, glm::vec3(0.0f));
+    for (size_t v = 0; v < n; ++v) {
+      out->positions_m[v] = glm::dvec3(world * glm::dvec4(pos[3 * v], pos[3 * v + 1], pos[3 * v + 2], 1.0));
+      out->illuminance_front_lux[v] = glm::vec3(front[3 * v], front[3 * v + 1], front[3 * v + 2]);
+      if (!back.empty()) out->illuminance_back_lux[v] = glm::vec3(back[3 * v], back[3 * v + 1], back[3 * v + 2]);
+    }
+    if (!uv0.empty()) {
+      out->uv0.resize(n);
+      for (size_t v = 0; v < n; ++v) out->uv0[v] = glm::vec2(uv0[2 * v], uv0[2 * v + 1]);
+    }
+    if (!uv1.empty()) {
+      out->uv1.resize(n);
+      for (size_t v = 0; v < n; ++v) out->uv1[v] = glm::vec2(uv1[2 * v], uv1[2 * v + 1]);
+    }
+    // Default material: white diffuse (glTF's default, minus the metal).
+    if (gp.material >= int(model.materials.size())) return Status::error(where + ": names material " + std::to_string(gp.material) + ", which does not exist");
+    out->material = gp.material >= 0 ? gp.material : int(model.materials.size());
+    return Status();
+  }
+
+  static glm::dmat4 local_matrix(const tinygltf::Node& n) {
+    if (n.matrix.size() == 16) return glm::make_mat4(n.matrix.data());
+    glm::dmat4 m(1.0);
+    if (n.translation.size() == 3) m = glm::translate(m, glm::dvec3(n.translation[0], n.translation[1], n.translation[2]));
+    if (n.rotation.size() == 4) m *= glm::mat4_cast(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]));
+    if (n.scale.size() == 3) m = glm::scale(m, glm::dvec3(n.scale[0], n.scale[1], n.scale[2]));
+    return m;
+  }
+
+  Status visit(int node, const glm::dmat4& parent, std::vector<int>& mesh_users, std::set<int>& on_path) {
+    if (node < 0 || node >= int(model.nodes.size())) return Status::error(path + ": node " + std::to_string(node) + " does not exist");
+    if (on_path.count(node)) return Status::error(path + ": node " + std::to_string(node) + " is its own ancestor");
+    on_path.insert(node);
+    const tinygltf::Node& n = model.nodes[node];
+    glm::dmat4 world = parent * local_matrix(n);
+    if (n.mesh >= 0) {
+      if (n.mesh >= int(model.meshes.size())) return Status::error(path + ": node '" + n.name + "' names mesh " + std::to_string(n.mesh) + ", which does not exist");
+      if (mesh_users[n.mesh] >= 0)
+        return Status::error(path + ": mesh '" + model.meshes[n.mesh].name + "' (" + std::to_string(n.mesh) + ") is used by nodes " +
+                             std::to_string(mesh_users[n.mesh]) + " and " + std::to_string(node) +
+                             "; its illuminance belongs to one placement, so each placement needs its own mesh");
+      mesh_users[n.mesh] = node;
+      bool mirrored = glm::determinant(glm::dmat3(world)) < 0;
+      for (int p = 0; p < int(model.meshes[n.mesh].primitives.size()); ++p) {
+        Primitive prim;
+        bool skipped;
+        LUMITEX_RETURN_IF_ERROR(read_primitive(n.mesh, p, int(scene.nodes.size()), world, mirrored, &prim, &skipped));
+        if (!skipped) scene.primitives.push_back(std::move(prim));
+      }
+    }
+    if (n.camera >= 0 && n.camera < int(model.cameras.size())) {
+      const tinygltf::Camera& gc = model.cameras[n.camera];
+      Camera c;
+      c.name = gc.name.empty() ? n.name : gc.name;
+      c.node = int(scene.nodes.size());
+      c.world = world;
+      c.perspective = gc.type != "orthographic";
+      if (c.perspective) { c.yfov_rad = gc.perspective.yfov; c.aspect = gc.perspective.aspectRatio; c.znear = gc.perspective.znear; c.zfar = gc.perspective.zfar; }
+      else { c.xmag = gc.orthographic.xmag; c.ymag = gc.orthographic.ymag; c.znear = gc.orthographic.znear; c.zfar = gc.orthographic.zfar; }
+      scene.cameras.push_back(c);
+    }
+    scene.nodes.push_back(Node{n.name.empty() ? "node " + std::to_string(node) : n.name});
+    for (int child : n.children) LUMITEX_RETURN_IF_ERROR(visit(child, world, mesh_users, on_path));
+    on_path.erase(node);
+    return Status();
+  }
+};
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(),
+                                                 [](char a, char b) { return std::tolower(a) == std::tolower(b); });
+}
+
+}  // namespace
+
+StatusOr<Scene> read_gltf(const std::string& path) {
+  Reader r;
+  r.path = path;
+  r.scene.source = path;
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(keep_image_bytes, nullptr);
+  std::string err, warn;
+  bool ok = false;
+  try {
+    if (ends_with(path, ".glb")) ok = loader.LoadBinaryFromFile(&r.model, &err, &warn, path);
+    else if (ends_with(path, ".gltf")) ok = loader.LoadASCIIFromFile(&r.model, &err, &warn, path);
+    else return Status::error(path + ": not a .gltf or .glb file");
+  } catch (const std::exception& e) {
+    return Status::error(path + ": cannot be parsed: " + e.what());
+  }
+  if (!ok) {
+    while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
+    return Status::error(path + ": cannot be read as glTF 2.0: " + (err.empty() ? "unknown error" : err));
+  }
+  static const std::set<std::string> supported = {"KHR_draco_mesh_compression", "KHR_materials_emissive_strength",
+                                                  "KHR_materials_diffuse_transmission", "KHR_materials_unlit"};
+  for (const std::string& ext : r.model.extensionsRequired)
+    if (!supported.count(ext)) return Status::error(path + ": requires extension " + ext + ", which lumitex does not support");
+
+  std::vector<int> roots;
+  int sc = r.model.defaultScene >= 0 ? r.model.defaultScene : (r.model.scenes.empty() ? -1 : 0);
+  if (sc >= int(r.model.scenes.size())) return Status::error(path + ": the default scene does not exist");
+  if (sc >= 0) roots = r.model.scenes[sc].nodes;
+  else {
+    std::vector<bool> child(r.model.nodes.size(), false);
+    for (const auto& n : r.model.nodes)
+      for (int c : n.children) if (c >= 0 && c < int(child.size())) child[c] = true;
+    for (int i = 0; i < int(r.model.nodes.size()); ++i) if (!child[i]) roots.push_back(i);
+  }
+  std::vector<int> mesh_users(r.model.meshes.size(), -1);
+  std::set<int> on_path;
+  for (int n : roots) LUMITEX_RETURN_IF_ERROR(r.visit(n, glm::dmat4(1.0), mesh_users, on_path));
+  if (r.scene.primitives.empty()) return Status::error(path + ": the scene has no triangles");
+
+  r.scene.materials.resize(r.model.materials.size() + 1);
+  for (int m = 0; m < int(r.model.materials.size()); ++m) LUMITEX_RETURN_IF_ERROR(r.read_material(m, &r.scene.materials[m]));
+  r.scene.materials.back().name = "default";
+  // Every file the input consists of, so that no output may replace one.
+  std::string dir = path.find('/') == std::string::npos ? std::string(".") : path.substr(0, path.rfind('/'));
+  r.scene.input_files.push_back(path);
+  for (const auto& b : r.model.buffers)
+    if (!b.uri.empty() && b.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + b.uri);
+  for (const auto& im : r.model.images)
+    if (!im.uri.empty() && im.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + im.uri);
+  LUMITEX_RETURN_IF_ERROR(validate_scene(r.scene));
+  return r.scene;
+}
+
+}  // namespace lumitex

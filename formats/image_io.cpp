@@ -1,0 +1,85 @@
+#include "formats/image_io.h"
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <memory>
+
+#include "exporter/tonemap.h"
+
+namespace lumitex {
+
+using namespace OIIO;
+
+static const char* format_by_content(const std::vector<uint8_t>& b) {
+  if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return "png";
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "jpeg";
+  if (b.size() >= 12 && b[0] == 'R' && b[1] == 'I' && b[2] == 'F' && b[3] == 'F' && b[8] == 'W' && b[9] == 'E') return "webp";
+  return nullptr;
+}
+
+StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb) {
+  const char* fmt = format_by_content(bytes);
+  if (!fmt) return Status::error("image '" + name + "' is not a PNG, JPEG or WebP image (" + std::to_string(bytes.size()) + " bytes)");
+  Filesystem::IOMemReader mem(bytes.data(), bytes.size());
+  // The ioproxy route needs a file name whose extension names the format.
+  std::string fake = std::string("image.") + fmt;
+  auto in = ImageInput::open(fake, nullptr, &mem);
+  if (!in) return Status::error("image '" + name + "' cannot be decoded as " + fmt + ": " + OIIO::geterror());
+  const ImageSpec spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+    return Status::error("image '" + name + "' has no pixels");
+  if (double(spec.width) * spec.height > 1.0e9) return Status::error("image '" + name + "' is too large");
+  std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, TypeDesc::FLOAT, px.data()))
+    return Status::error("image '" + name + "' cannot be decoded: " + in->geterror());
+  in->close();
+  TextureLevel lv;
+  lv.width = spec.width;
+  lv.height = spec.height;
+  lv.texels.resize(size_t(spec.width) * spec.height);
+  const int nc = spec.nchannels;
+  for (size_t i = 0; i < lv.texels.size(); ++i) {
+    const float* p = &px[i * nc];
+    glm::vec4 v;
+    if (nc >= 3) v = glm::vec4(p[0], p[1], p[2], nc >= 4 ? p[3] : 1.0f);
+    else v = glm::vec4(p[0], p[0], p[0], nc == 2 ? p[1] : 1.0f);
+    if (srgb)
+      for (int c = 0; c < 3; ++c) v[c] = SrgbEncoder::linear_from_srgb(v[c]);
+    lv.texels[i] = v;
+  }
+  return lv;
+}
+
+Status write_png_rgb(const std::string& path, int w, int h, const uint8_t* rgb, const PngOptions& o) {
+  auto out = ImageOutput::create(path);
+  if (!out) return Status::error(path + ": cannot create a PNG writer (" + OIIO::geterror() + ")");
+  ImageSpec spec(w, h, 3, TypeDesc::UINT8);
+  spec.attribute("png:compressionLevel", o.compression_level);
+  if (o.filter) spec.attribute("png:filter", o.filter);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  spec.attribute("Software", "lumitex");
+  if (!out->open(path, spec)) return Status::error(path + ": cannot open for writing: " + out->geterror());
+  if (!out->write_image(TypeDesc::UINT8, rgb)) return Status::error(path + ": write failed: " + out->geterror());
+  if (!out->close()) return Status::error(path + ": close failed: " + out->geterror());
+  return Status();
+}
+
+StatusOr<RgbImage> read_image_rgb8(const std::string& path) {
+  auto in = ImageInput::open(path);
+  if (!in) return Status::error(path + ": cannot open image (" + OIIO::geterror() + ")");
+  const ImageSpec& spec = in->spec();
+  RgbImage img;
+  img.width = spec.width;
+  img.height = spec.height;
+  std::vector<uint8_t> px(size_t(spec.width) * spec.height * spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, TypeDesc::UINT8, px.data()))
+    return Status::error(path + ": cannot read image: " + in->geterror());
+  img.pixels.resize(size_t(spec.width) * spec.height * 3);
+  for (size_t i = 0; i < size_t(spec.width) * spec.height; ++i)
+    for (int c = 0; c < 3; ++c) img.pixels[i * 3 + c] = px[i * spec.nchannels + std::min(c, spec.nchannels - 1)];
+  return img;
+}
+
+}  // namespace lumitex

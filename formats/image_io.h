@@ -1,0 +1,28 @@
+// Every image read and written goes through OpenImageIO.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "exporter/falsecolor.h"
+#include "exporter/scene.h"
+#include "exporter/status.h"
+
+namespace lumitex {
+
+// Decodes an encoded image (PNG, JPEG, ... by content) into linear RGBA float.
+// srgb: decode the colour channels through the sRGB curve (alpha stays linear).
+StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb);
+
+struct PngOptions {
+  int compression_level = 2;  // zlib level; see docs/BENCHMARKS.md for the trade
+  int filter = 0;             // libpng filter set; 0 lets libpng choose
+};
+
+// Writes 8-bit RGB as PNG.
+Status write_png_rgb(const std::string& path, int width, int height, const uint8_t* rgb, const PngOptions& options);
+
+// Reads an image file as 8-bit RGB (tests and tools).
+StatusOr<RgbImage> read_image_rgb8(const std::string& path);
+
+}  // namespace lumitex

@@ -1,0 +1,57 @@
+#include "formats/output_dir.h"
+
+#include <filesystem>
+#include <system_error>
+#include <unistd.h>
+
+namespace lumitex {
+
+namespace fs = std::filesystem;
+
+StatusOr<OutputDir> OutputDir::open(const std::string& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) return Status::error(dir + ": exists and is not a folder");
+  fs::create_directories(dir, ec);
+  if (ec) return Status::error(dir + ": cannot create the output folder: " + ec.message());
+  OutputDir d;
+  d.dir_ = dir;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    std::string tmp = (fs::path(dir) / (".lumitex-tmp-" + std::to_string(::getpid()) + "-" + std::to_string(attempt))).string();
+    if (fs::create_directory(tmp, ec)) { d.tmp_ = tmp; return d; }
+  }
+  return Status::error(dir + ": cannot create a temporary folder for the outputs: " + ec.message());
+}
+
+OutputDir::OutputDir(OutputDir&& o) noexcept
+    : dir_(std::move(o.dir_)), tmp_(std::move(o.tmp_)), names_(std::move(o.names_)), committed_(o.committed_) {
+  o.tmp_.clear();
+}
+
+OutputDir::~OutputDir() {
+  if (tmp_.empty()) return;
+  std::error_code ec;
+  fs::remove_all(tmp_, ec);
+}
+
+std::string OutputDir::path_for(const std::string& name) {
+  names_.push_back(name);
+  return (fs::path(tmp_) / name).string();
+}
+
+Status OutputDir::commit(const std::vector<std::string>& inputs) {
+  std::error_code ec;
+  for (const std::string& n : names_) {
+    fs::path target = fs::path(dir_) / n;
+    for (const std::string& in : inputs)
+      if (fs::exists(target, ec) && fs::exists(in, ec) && fs::equivalent(target, in, ec))
+        return Status::error(target.string() + " would overwrite an input file; choose another output folder");
+  }
+  for (const std::string& n : names_) {
+    fs::rename(fs::path(tmp_) / n, fs::path(dir_) / n, ec);
+    if (ec) return Status::error((fs::path(dir_) / n).string() + ": cannot move into place: " + ec.message());
+  }
+  committed_ = true;
+  return Status();
+}
+
+}  // namespace lumitex

@@ -1,0 +1,34 @@
+// Outputs are written into a temporary folder inside the output folder and moved
+// into place only when the whole export succeeded; a failed run leaves the
+// output folder as it was.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "exporter/status.h"
+
+namespace lumitex {
+
+class OutputDir {
+public:
+  // Creates `dir` if needed and a fresh temporary folder inside it.
+  static StatusOr<OutputDir> open(const std::string& dir);
+  OutputDir(OutputDir&& o) noexcept;
+  OutputDir& operator=(OutputDir&&) = delete;
+  ~OutputDir();  // removes the temporary folder if commit() did not run
+
+  // Path in the temporary folder for an output named `name`; remembered for commit().
+  std::string path_for(const std::string& name);
+  // Moves every file into the output folder, unless one of them would replace
+  // one of `inputs` (then nothing moves).
+  Status commit(const std::vector<std::string>& inputs);
+  const std::string& dir() const { return dir_; }
+
+private:
+  OutputDir() = default;
+  std::string dir_, tmp_;
+  std::vector<std::string> names_;
+  bool committed_ = false;
+};
+
+}  // namespace lumitex

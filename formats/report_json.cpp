@@ -1,0 +1,76 @@
+#include "formats/report_json.h"
+
+#include <nlohmann/json.hpp>
+
+namespace lumitex {
+
+using nlohmann::ordered_json;
+
+std::string report_to_json(const BakedScene& b, const ExportSettings& st, const ReportFiles& files) {
+  const Report& r = b.report;
+  ordered_json j;
+  j["lumitex_version"] = "0.1.0";
+  j["input"] = r.input;
+  j["input_primitives"] = r.input_primitives;
+  j["input_triangles"] = r.input_triangles;
+  j["output_triangles"] = r.output_triangles;
+  j["output_vertices"] = r.output_vertices;
+  j["degenerate_triangles"] = {{"in_space", r.degenerate_in_space}, {"in_uv", r.degenerate_in_uv}};
+  j["charts"] = {{"total", r.charts}, {"from_texcoord_1", r.charts_from_uv1}, {"generated", r.charts_generated},
+                 {"back_sides", r.charts_back}, {"split_to_fit_atlas", r.charts_split_to_fit},
+                 {"growth_stopped_by_overlap", r.chart_overlap_splits}, {"collapsed_to_one_texel", r.charts_collapsed}};
+  j["texel_density_texels_per_metre"] = {
+      {"chosen", {{"min", r.density.min}, {"median", r.density.median}, {"max", r.density.max}}},
+      {"wanted", {{"min", r.wanted_density.min}, {"median", r.wanted_density.median}, {"max", r.wanted_density.max}}},
+      {"bounds", {{"min", st.density.min_texels_per_metre}, {"max", st.density.max_texels_per_metre}}},
+      {"detail_tolerance_display_units", st.density.tolerance},
+      {"clamped_to_maximum", r.clamped_to_maximum},
+      {"clamped_to_atlas", r.clamped_to_atlas}};
+  ordered_json atl = ordered_json::array();
+  for (size_t a = 0; a < r.atlas_sizes.size(); ++a)
+    atl.push_back({{"file", a < files.atlases.size() ? files.atlases[a] : ""}, {"size", r.atlas_sizes[a]},
+                   {"utilisation", r.atlas_utilisation[a]}});
+  j["atlases"] = {{"count", r.atlas_sizes.size()}, {"max_size", st.pack.atlas_size}, {"gutter_texels", st.pack.gutter},
+                  {"utilisation", r.utilisation}, {"png_compression_level", files.png_compression_level}, {"images", atl}};
+  j["texels"] = {{"baked", r.texels_baked()}, {"centre_inside_triangle", r.texels_owned},
+                 {"shifted_to_nearest_side", r.texels_edge}, {"claimed_twice", r.texels_overlapping},
+                 {"clipped_share", r.clipped_share}};
+  const ToneMapper& t = b.mapping.tone;
+  ordered_json tone = {{"operator", to_string(t.op)}, {"log_average_nits", t.log_average_nits}};
+  switch (t.op) {
+    case ToneOperator::Reinhard: tone["key"] = t.key; tone["white_nits"] = t.white_nits; tone["scale_per_nit"] = t.scale; break;
+    case ToneOperator::Ward: tone["display_max_nits"] = t.display_max_nits; tone["scale_factor"] = t.ward_sf; break;
+    case ToneOperator::Linear: case ToneOperator::Aces: tone["exposure_per_nit"] = t.scale; break;
+  }
+  tone["output"] = "display-linear, sRGB transfer curve, 8 bits, 8x8 ordered dither";
+  j["tone_mapping"] = tone;
+  if (b.mapping.false_color) {
+    ordered_json bands = ordered_json::array();
+    for (size_t i = 0; i < b.mapping.table.lower.size(); ++i) {
+      const auto& c = b.mapping.table.colors[i];
+      bands.push_back({{"from", b.mapping.table.lower[i]}, {"rgb", {c.r, c.g, c.b}}});
+    }
+    j["false_color"] = {{"quantity", to_string(b.false_color)},
+                        {"unit", b.false_color == FalseColorQuantity::Illuminance ? "lux" : "nits"},
+                        {"legend", files.legend}, {"bands", bands}};
+  }
+  const SceneStats& s = b.stats;
+  j["scene_statistics"] = {{"area_m2", s.area_m2}, {"samples", s.samples}, {"log_average_nits", s.log_average_nits},
+                           {"max_nits", s.max_nits}, {"max_lux", s.max_lux},
+                           {"luminance_percentiles_nits", {{"p1", s.luminance_percentiles_nits[0]}, {"p5", s.luminance_percentiles_nits[1]},
+                                                           {"p50", s.luminance_percentiles_nits[2]}, {"p95", s.luminance_percentiles_nits[3]},
+                                                           {"p99", s.luminance_percentiles_nits[4]}}},
+                           {"illuminance_percentiles_lux", {{"p1", s.illuminance_percentiles_lux[0]}, {"p5", s.illuminance_percentiles_lux[1]},
+                                                            {"p50", s.illuminance_percentiles_lux[2]}, {"p95", s.illuminance_percentiles_lux[3]},
+                                                            {"p99", s.illuminance_percentiles_lux[4]}}}};
+  j["units"] = {{"length", "metre"}, {"illuminance", "lux"}, {"luminance", "cd/m2 (nits)"}};
+  j["warnings"] = r.warnings;
+  ordered_json tm = ordered_json::object();
+  double total = 0;
+  for (const auto& kv : r.timings_s) { tm[kv.first] = kv.second; total += kv.second; }
+  tm["total"] = total;
+  j["timings_s"] = tm;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace lumitex
