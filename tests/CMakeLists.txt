@@ -1,8 +1,17 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_executable(lumitex_tests
-  test_raster.cpp)
-target_link_libraries(lumitex_tests PRIVATE lumitex_formats GTest::gtest GTest::gtest_main)
+  test_raster.cpp
+  test_shading.cpp
+  test_tonemap.cpp
+  test_falsecolor.cpp
+  test_pack.cpp
+  test_density.cpp
+  test_reader.cpp
+  test_cli.cpp
+  test_examples.cpp)
+target_link_libraries(lumitex_tests PRIVATE lumitex_formats nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(lumitex_tests PRIVATE
   LUMITEX_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LUMITEX_BINARY="$<TARGET_FILE:lumitex>")
+add_dependencies(lumitex_tests lumitex)
 gtest_discover_tests(lumitex_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,167 @@
+// The luminance formula against hand-computed values, for both sides and with
+// textured color, ktd and SelfLum; and whole-chart bakes of known scenes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "exporter/bake.h"
+#include "exporter/density.h"
+#include "exporter/shading.h"
+#include "exporter/texture.h"
+#include "tests/test_util.h"
+
+using namespace lumitex;
+
+namespace {
+
+Texture solid_texture(glm::vec4 v, int w = 2, int h = 2) {
+  Texture t;
+  t.name = "solid";
+  TextureLevel lv;
+  lv.width = w;
+  lv.height = h;
+  lv.texels.assign(size_t(w) * h, v);
+  t.levels.push_back(lv);
+  build_mips(t);
+  return t;
+}
+
+Scene triangle_scene(Material m) {
+  return test::one_primitive_scene({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {0, 1, 2},
+                                   {{100, 200, 300}, {400, 500, 600}, {700, 800, 900}}, m);
+}
+
+const float kPi = float(M_PI);
+
+}  // namespace
+
+TEST(Shading, FrontSideFormula) {
+  Material m;
+  m.color = {0.5f, 0.25f, 1.0f};
+  m.kd = 0.8f; m.kd_from_ktd = false;
+  m.ktd = 0.1f;
+  m.self_lum_nits = {1, 2, 3};
+  Scene s = triangle_scene(m);
+  s.primitives[0].illuminance_back_lux = {{10, 20, 30}, {40, 50, 60}, {70, 80, 90}};
+  TriangleShader sh(s, {0, 0}, 0, BakeQuantity::Luminance);
+  // At the centroid: E+ = (400, 500, 600), E- = (40, 50, 60).
+  glm::vec3 L = sh.eval(1.0 / 3, 1.0 / 3);
+  for (int c = 0; c < 3; ++c) {
+    float ep = 400 + 100 * c, em = 40 + 10 * c;
+    float want = m.color[c] * (0.8f * ep + 0.1f * em) / kPi + m.self_lum_nits[c];
+    EXPECT_NEAR(L[c], want, 1e-3f * want) << c;
+  }
+  // At vertex 2.
+  glm::vec3 L2 = sh.eval(0, 1);
+  EXPECT_NEAR(L2.r, 0.5f * (0.8f * 700 + 0.1f * 70) / kPi + 1, 1e-3);
+}
+
+TEST(Shading, BackSideSwapsTheSides) {
+  Material m;
+  m.color = glm::vec3(0.6f);
+  m.ktd = 0.3f;
+  m.kd = 0.7f;  // kd = 1 - ktd
+  m.double_sided = true;
+  Scene s = triangle_scene(m);
+  s.primitives[0].illuminance_back_lux.assign(3, glm::vec3(50.0f));
+  TriangleShader back(s, {0, 0}, 1, BakeQuantity::Luminance);
+  glm::vec3 L = back.eval(0, 0);  // vertex 0: E+ = (100,200,300), E- = 50
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(L[c], 0.6f * (0.7f * 50 + 0.3f * (100 + 100 * c)) / kPi, 1e-3) << c;
+  TriangleShader ill(s, {0, 0}, 1, BakeQuantity::Illuminance);
+  EXPECT_FLOAT_EQ(ill.eval(0, 0).g, 50.0f);  // the illuminance on the side shown
+}
+
+TEST(Shading, TexturedColorKtdAndSelfLum) {
+  Scene s = triangle_scene(Material());
+  s.textures.push_back(solid_texture({0.5f, 0.25f, 0.125f, 1.0f}));  // colour
+  s.textures.push_back(solid_texture({1, 1, 1, 0.5f}));               // ktd in alpha
+  s.textures.push_back(solid_texture({2, 3, 4, 1}));                  // SelfLum
+  Material& m = s.materials[0];
+  m.color = glm::vec3(0.8f);
+  m.color_texture = 0;
+  m.ktd = 0.4f;
+  m.ktd_texture = 1;        // ktd = 0.4 * 0.5 = 0.2, kd = 1 - 0.2
+  m.self_lum_nits = glm::vec3(10.0f);
+  m.self_lum_texture = 2;
+  s.primitives[0].uv0 = {{0, 0}, {1, 0}, {0, 1}};
+  s.primitives[0].illuminance_back_lux.assign(3, glm::vec3(1000.0f));
+  TriangleShader sh(s, {0, 0}, 0, BakeQuantity::Luminance);
+  EXPECT_FALSE(sh.linear());
+  glm::vec3 L = sh.eval(0, 0);
+  const float tex[3] = {0.5f, 0.25f, 0.125f}, self[3] = {20, 30, 40};
+  for (int c = 0; c < 3; ++c) {
+    float ep = 100 + 100 * c;
+    float want = 0.8f * tex[c] * (0.8f * ep + 0.2f * 1000) / kPi + self[c];
+    EXPECT_NEAR(L[c], want, 1e-3f * want) << c;
+  }
+}
+
+TEST(Texture, BilinearAndWrapModes) {
+  Texture t;
+  TextureLevel lv;
+  lv.width = 2; lv.height = 1;
+  lv.texels = {glm::vec4(0.0f), glm::vec4(1.0f)};
+  t.levels.push_back(lv);
+  build_mips(t);
+  // Texel centres at u = 0.25 and 0.75.
+  EXPECT_NEAR(sample_texture(t, {0.25f, 0.5f}, 0).r, 0.0f, 1e-6);
+  EXPECT_NEAR(sample_texture(t, {0.5f, 0.5f}, 0).r, 0.5f, 1e-6);
+  t.wrap_s = Wrap::Repeat;
+  EXPECT_NEAR(sample_texture(t, {1.0f, 0.5f}, 0).r, 0.5f, 1e-6);   // halfway from texel 1 back to texel 0
+  EXPECT_NEAR(sample_texture(t, {1.25f, 0.5f}, 0).r, 0.0f, 1e-6);
+  t.wrap_s = Wrap::ClampToEdge;
+  EXPECT_NEAR(sample_texture(t, {1.0f, 0.5f}, 0).r, 1.0f, 1e-6);
+  EXPECT_NEAR(sample_texture(t, {-3.0f, 0.5f}, 0).r, 0.0f, 1e-6);
+  t.wrap_s = Wrap::MirroredRepeat;
+  EXPECT_NEAR(sample_texture(t, {1.25f, 0.5f}, 0).r, 1.0f, 1e-6);  // mirrored: texel 1 again
+  EXPECT_NEAR(sample_texture(t, {1.75f, 0.5f}, 0).r, 0.0f, 1e-6);
+  // The top mip level is the mean.
+  EXPECT_NEAR(sample_texture(t, {0.3f, 0.5f}, 10).r, 0.5f, 1e-6);
+}
+
+TEST(Bake, ChartTexelsMatchTheInterpolatedFormula) {
+  // A 2 m x 1 m rectangle whose illuminance ramps along x; 10 texels per metre.
+  Scene s = test::one_primitive_scene({{0, 0, 0}, {2, 0, 0}, {2, 1, 0}, {0, 1, 0}}, {0, 1, 2, 0, 2, 3},
+                                      {{0, 0, 0}, {2000, 1000, 500}, {2000, 1000, 500}, {0, 0, 0}});
+  s.materials[0].color = glm::vec3(0.5f);
+  Surface surf = collect_surface(s);
+  ChartStats cs;
+  std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), &cs);
+  ASSERT_EQ(charts.size(), 1u);
+  Chart& c = charts[0];
+  c.texels_per_metre = 10;
+  chart_size_px(c, 10, &c.width_px, &c.height_px);
+  ChartTexels tx;
+  bake_chart_values(s, surf, c, 2, BakeQuantity::Luminance, &tx);
+  EXPECT_EQ(tx.owned, 200u);  // 20 x 10 centres inside
+  EXPECT_EQ(tx.edge, 0u);
+  // Along the ramp, the value at a texel centre is linear in x (the projection
+  // may flip the axis, so test the set of row values instead of their order).
+  std::vector<float> row;
+  int y = 2 + 5;
+  for (int x = 0; x < tx.width; ++x)
+    if (tx.state[y * tx.width + x] == kOwned) row.push_back(tx.value[y * tx.width + x].r);
+  ASSERT_EQ(row.size(), 20u);
+  std::sort(row.begin(), row.end());
+  for (int i = 0; i < 20; ++i) {
+    float xm = (i + 0.5f) / 10.0f;  // metres along the ramp
+    EXPECT_NEAR(row[i], 0.5f * 1000.0f * xm / kPi, 0.05f) << i;
+  }
+}
+
+TEST(Bake, IsolatedSubTexelTriangleStillGetsItsTexel) {
+  // One tiny triangle: its only texel's centre is outside it, so the texel takes
+  // the nearest point of the triangle.
+  Scene s = test::one_primitive_scene({{0, 0, 0}, {0.01, 0, 0}, {0, 0.01, 0}}, {0, 1, 2},
+                                      {{300, 300, 300}, {300, 300, 300}, {300, 300, 300}});
+  Surface surf = collect_surface(s);
+  std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+  Chart& c = charts[0];
+  c.texels_per_metre = 10;  // 0.1 texel across
+  chart_size_px(c, 10, &c.width_px, &c.height_px);
+  ChartTexels tx;
+  bake_chart_values(s, surf, c, 1, BakeQuantity::Luminance, &tx);
+  EXPECT_EQ(tx.owned + tx.edge, 1u);
+  for (size_t i = 0; i < tx.state.size(); ++i)
+    if (tx.state[i] != kEmpty) EXPECT_NEAR(tx.value[i].g, 300.0f / kPi, 1e-3);
+}
