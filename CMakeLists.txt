@@ -62,9 +62,12 @@ target_link_libraries(lumitex_formats PUBLIC lumitex_engine
 target_compile_options(lumitex_formats PRIVATE ${LUMITEX_WARNINGS})
 set_source_files_properties(formats/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
-# The thin CLI.
-add_executable(lumitex exporter/cli/main.cpp exporter/cli/options.cpp)
-target_link_libraries(lumitex PRIVATE lumitex_formats)
+# The thin CLI: options (a library, so tests parse command lines too) and main.
+add_library(lumitex_cli STATIC exporter/cli/options.cpp)
+target_link_libraries(lumitex_cli PUBLIC lumitex_engine)
+target_compile_options(lumitex_cli PRIVATE ${LUMITEX_WARNINGS})
+add_executable(lumitex exporter/cli/main.cpp)
+target_link_libraries(lumitex PRIVATE lumitex_cli lumitex_formats)
 target_compile_options(lumitex PRIVATE ${LUMITEX_WARNINGS})
 
 if(LUMITEX_BENCH)

@@ -11,10 +11,12 @@ namespace fs = std::filesystem;
 StatusOr<OutputDir> OutputDir::open(const std::string& dir) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) return Status::error(dir + ": exists and is not a folder");
+  bool existed = fs::exists(dir, ec);
   fs::create_directories(dir, ec);
   if (ec) return Status::error(dir + ": cannot create the output folder: " + ec.message());
   OutputDir d;
   d.dir_ = dir;
+  d.created_ = !existed;
   for (int attempt = 0; attempt < 100; ++attempt) {
     std::string tmp = (fs::path(dir) / (".lumitex-tmp-" + std::to_string(::getpid()) + "-" + std::to_string(attempt))).string();
     if (fs::create_directory(tmp, ec)) { d.tmp_ = tmp; return d; }
@@ -23,7 +25,8 @@ StatusOr<OutputDir> OutputDir::open(const std::string& dir) {
 }
 
 OutputDir::OutputDir(OutputDir&& o) noexcept
-    : dir_(std::move(o.dir_)), tmp_(std::move(o.tmp_)), names_(std::move(o.names_)), committed_(o.committed_) {
+    : dir_(std::move(o.dir_)), tmp_(std::move(o.tmp_)), names_(std::move(o.names_)), committed_(o.committed_),
+      created_(o.created_) {
   o.tmp_.clear();
 }
 
@@ -31,6 +34,8 @@ OutputDir::~OutputDir() {
   if (tmp_.empty()) return;
   std::error_code ec;
   fs::remove_all(tmp_, ec);
+  // A failed run leaves no trace: not even the folder it created.
+  if (!committed_ && created_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
 }
 
 std::string OutputDir::path_for(const std::string& name) {

@@ -29,6 +29,7 @@ private:
   std::string dir_, tmp_;
   std::vector<std::string> names_;
   bool committed_ = false;
+  bool created_ = false;  // the output folder did not exist before
 };
 
 }  // namespace lumitex

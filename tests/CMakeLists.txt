@@ -10,7 +10,7 @@ add_executable(lumitex_tests
   test_reader.cpp
   test_cli.cpp
   test_examples.cpp)
-target_link_libraries(lumitex_tests PRIVATE lumitex_formats nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_link_libraries(lumitex_tests PRIVATE lumitex_cli lumitex_formats nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(lumitex_tests PRIVATE
   LUMITEX_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LUMITEX_BINARY="$<TARGET_FILE:lumitex>")
 add_dependencies(lumitex_tests lumitex)

@@ -1,1 +1,102 @@
+// The command line: usage errors exit 2 with a message naming the option;
+// input errors exit 1 and leave no output; --help documents every option.
 #include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "exporter/cli/options.h"
+#include "tests/test_util.h"
+
+using namespace lumitex;
+namespace fs = std::filesystem;
+
+namespace {
+
+StatusOr<CliOptions> parse(std::vector<const char*> args) {
+  args.insert(args.begin(), "lumitex");
+  return parse_command_line(int(args.size()), args.data());
+}
+
+void expect_usage_error(std::vector<const char*> args, const char* part) {
+  StatusOr<CliOptions> r = parse(args);
+  ASSERT_FALSE(r.ok()) << part;
+  EXPECT_NE(r.status().message().find(part), std::string::npos) << r.status().message();
+}
+
+}  // namespace
+
+TEST(Cli, ParsesOptions) {
+  StatusOr<CliOptions> r = parse({"export", "in.gltf", "-o", "out", "--atlas-size", "1024", "--gutter=3", "--tonemap", "aces",
+                                  "--exposure", "0.5", "--threads", "2", "--quiet"});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().input, "in.gltf");
+  EXPECT_EQ(r.value().settings.pack.atlas_size, 1024);
+  EXPECT_EQ(r.value().settings.pack.gutter, 3);
+  EXPECT_EQ(r.value().settings.tone.op, ToneOperator::Aces);
+  EXPECT_DOUBLE_EQ(r.value().settings.tone.exposure, 0.5);
+  EXPECT_EQ(r.value().settings.threads, 2);
+  EXPECT_TRUE(r.value().quiet);
+}
+
+TEST(Cli, UsageErrors) {
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--bogus"}, "unknown option --bogus");
+  expect_usage_error({"export", "in.gltf"}, "-o DIR");
+  expect_usage_error({"export", "-o", "out"}, "exactly one input");
+  expect_usage_error({"convert", "in.gltf", "-o", "out"}, "unknown command 'convert'");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--atlas-size", "big"}, "--atlas-size takes a number");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--atlas-size", "100000"}, "--atlas-size");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--tonemap", "filmic"}, "--tonemap takes");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--gutter"}, "--gutter needs a value");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--quiet=yes"}, "takes no value");
+  // Options that contradict each other.
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--false-color-table", "t.txt"}, "needs --false-color");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--false-color", "luminance", "--tonemap", "ward"}, "replaces tone mapping");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--tonemap", "ward", "--white", "100"}, "--white applies");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--exposure", "2"}, "--exposure applies");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--tonemap", "linear", "--exposure", "2", "--key", "0.2"}, "give one");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--texels-per-metre", "500", "--max-texels-per-metre", "100"}, "above");
+}
+
+TEST(Cli, HelpDocumentsEveryOptionAndExitCodes) {
+  std::string h = help_text();
+  for (const char* opt : {"--atlas-size", "--gutter", "--texels-per-metre", "--max-texels-per-metre", "--tonemap", "--key",
+                          "--white", "--exposure", "--false-color", "--false-color-table", "--threads", "--quiet"})
+    EXPECT_NE(h.find(opt), std::string::npos) << opt;
+  EXPECT_NE(h.find("exit codes"), std::string::npos);
+  test::RunResult r = test::run_cli("--help");
+  EXPECT_EQ(r.exit_code, 0);
+}
+
+TEST(Cli, ExitCodesAndNoPartialOutput) {
+  std::string dir = test::temp_dir("cli_exit");
+  test::RunResult usage = test::run_cli("export --nope");
+  EXPECT_EQ(usage.exit_code, kExitUsage);
+  EXPECT_NE(usage.err.find("unknown option"), std::string::npos) << usage.err;
+
+  // A scene whose illuminance is negative: exit 1, the message, no output folder.
+  test::GltfDoc d;
+  test::add_quad(d, "q", -1.0f);
+  std::string in = d.save(dir + "/bad.gltf");
+  std::string out = dir + "/out";
+  test::RunResult bad = test::run_cli("export " + in + " -o " + out);
+  EXPECT_EQ(bad.exit_code, kExitInput);
+  EXPECT_NE(bad.err.find("_ILLUMINANCE_FRONT of vertex 0"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(out));
+
+  // An existing folder keeps exactly what it had.
+  fs::create_directories(out);
+  std::ofstream(out + "/keep.txt") << "mine";
+  bad = test::run_cli("export " + in + " -o " + out);
+  EXPECT_EQ(bad.exit_code, kExitInput);
+  std::vector<std::string> left;
+  for (auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
+  EXPECT_EQ(left, std::vector<std::string>{"keep.txt"});
+
+  // An output folder that cannot be made: exit 3.
+  test::GltfDoc good;
+  test::add_quad(good, "q", 100.0f);
+  std::string gin = good.save(dir + "/good.gltf");
+  std::ofstream(dir + "/afile") << "x";
+  test::RunResult cant = test::run_cli("export " + gin + " -o " + dir + "/afile/out --quiet");
+  EXPECT_EQ(cant.exit_code, kExitOutput) << cant.err;
+}
