@@ -10,6 +10,14 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 # The binary is build/lumitex, where the README and scripts expect it.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# Link-time optimisation lets the bake loop inline texture sampling and shading
+# across files (measured in docs/BENCHMARKS.md).
+include(CheckIPOSupported)
+check_ipo_supported(RESULT LUMITEX_IPO OUTPUT _ipo_msg LANGUAGES CXX)
+if(LUMITEX_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+endif()
+
 option(LUMITEX_TESTS "Build the test suite" ON)
 option(LUMITEX_BENCH "Build the benchmark tools" ON)
 

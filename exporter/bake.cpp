@@ -108,6 +108,11 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
     // v(x, y) = v0 + dx * (x - x0) + dy * (y - y0).
     const glm::vec3 v0 = shader.vertex_value(0), d1 = shader.vertex_value(1) - v0, d2 = shader.vertex_value(2) - v0;
     const glm::vec3 vdx = float(pl.b1x) * d1 + float(pl.b2x) * d2, vdy = float(pl.b1y) * d1 + float(pl.b2y) * d2;
+    // The same planes for the colour-texture fast path: uv0 and the factor A.
+    const glm::vec2 uv_0 = shader.uv0(0), uv_1 = shader.uv0(1) - uv_0, uv_2 = shader.uv0(2) - uv_0;
+    const glm::vec2 uv_dx = float(pl.b1x) * uv_1 + float(pl.b2x) * uv_2, uv_dy = float(pl.b1y) * uv_1 + float(pl.b2y) * uv_2;
+    const glm::vec3 a_0 = shader.color_factor(0), a_1 = shader.color_factor(1) - a_0, a_2 = shader.color_factor(2) - a_0;
+    const glm::vec3 a_dx = float(pl.b1x) * a_1 + float(pl.b2x) * a_2, a_dy = float(pl.b1y) * a_1 + float(pl.b2y) * a_2;
 
     rasterize(f, W, H, [&](const RowSpans& r) {
       const double cy = r.y + 0.5;
@@ -120,6 +125,16 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
             if (state[i] == kOwned) { ++out->overlapping; continue; }
             state[i] = kOwned;
             row[i] = glm::max(v, glm::vec3(0.0f));  // rounding must not make light negative
+          }
+        } else if (shader.color_texture_only()) {
+          // L = tex(uv) * A + SelfLum, with uv and A stepped linearly along the row.
+          glm::vec2 uv = uv_0 + float((r.own_begin + 0.5) - pl.x0) * uv_dx + float(cy - pl.y0) * uv_dy;
+          glm::vec3 a = a_0 + float((r.own_begin + 0.5) - pl.x0) * a_dx + float(cy - pl.y0) * a_dy;
+          const glm::vec3 self = shader.self_luminance();
+          for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
+            if (state[i] == kOwned) { ++out->overlapping; continue; }
+            state[i] = kOwned;
+            row[i] = glm::max(shader.sample_color(uv) * a + self, glm::vec3(0.0f));
           }
         } else {
           double b1 = pl.b1(r.own_begin + 0.5, cy), b2 = pl.b2(r.own_begin + 0.5, cy);

@@ -8,65 +8,131 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <tbb/parallel_sort.h>
+
 namespace lumitex {
 
 namespace {
 
 double triangle_area(const glm::dvec3 p[3]) { return 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])); }
 
-// Exact-equality welding key for a few doubles (positions, or position + uv1).
-struct WeldKey {
-  double v[5];
-  bool operator==(const WeldKey& o) const { return std::memcmp(v, o.v, sizeof v) == 0; }
-};
-struct WeldHash {
-  size_t operator()(const WeldKey& k) const {
-    uint64_t h = 1469598103934665603ull;
-    const unsigned char* b = reinterpret_cast<const unsigned char*>(k.v);
-    for (size_t i = 0; i < sizeof k.v; ++i) h = (h ^ b[i]) * 1099511628211ull;
-    return size_t(h);
+using Key5 = std::array<double, 5>;
+
+// Ids for keys, equal exactly when the keys are (+0.0 so that -0.0 welds with 0.0):
+// a sort instead of a hash map, which at millions of vertices is several times
+// faster and gives the same ids every run.
+std::vector<uint32_t> weld(std::vector<Key5> keys) {
+  struct Hashed { uint64_t hash; uint32_t index; };
+  std::vector<Hashed> h(keys.size());
+  for (size_t i = 0; i < keys.size(); ++i) {
+    uint64_t x = 1469598103934665603ull;
+    for (double& v : keys[i]) {
+      v += 0.0;
+      uint64_t bits;
+      std::memcpy(&bits, &v, 8);
+      x = (x ^ bits) * 1099511628211ull;
+      x ^= x >> 29;
+    }
+    h[i] = {x, uint32_t(i)};
   }
-};
-WeldKey make_key(const glm::dvec3& p, glm::dvec2 uv = glm::dvec2(0.0)) {
-  WeldKey k;
-  // +0.0 so that -0.0 and 0.0 weld.
-  double v[5] = {p.x + 0.0, p.y + 0.0, p.z + 0.0, uv.x + 0.0, uv.y + 0.0};
-  std::memcpy(k.v, v, sizeof v);
-  return k;
+  tbb::parallel_sort(h.begin(), h.end(), [](const Hashed& a, const Hashed& b) {
+    return a.hash < b.hash || (a.hash == b.hash && a.index < b.index);
+  });
+  // Equal keys have equal hashes; within a run of one hash (almost always a
+  // single key) keys are told apart exactly.
+  std::vector<uint32_t> id(keys.size());
+  uint32_t next = 0;
+  for (size_t i = 0; i < h.size();) {
+    size_t j = i;
+    while (j < h.size() && h[j].hash == h[i].hash) ++j;
+    for (size_t k = i; k < j; ++k) {
+      size_t same = k;
+      for (size_t r = i; r < k; ++r)
+        if (keys[h[r].index] == keys[h[k].index]) { same = r; break; }
+      id[h[k].index] = same == k ? next++ : id[h[same].index];
+    }
+    i = j;
+  }
+  return id;
 }
 
-// Triangle adjacency through shared welded edges.
+// Welded ids of the corners of `members`, keyed per source vertex (so each
+// vertex is hashed once, however many triangles share it).
+template <class KeyOf>
+std::vector<std::array<uint32_t, 3>> weld_corners(const Scene& scene, const Surface& surface,
+                                                  const std::vector<uint32_t>& members, KeyOf&& key_of) {
+  std::vector<std::vector<int32_t>> slot(scene.primitives.size());
+  std::vector<Key5> keys;
+  std::vector<std::array<uint32_t, 3>> corner(members.size());
+  for (size_t i = 0; i < members.size(); ++i) {
+    const SurfaceTriangle& t = surface.triangles[members[i]];
+    const Primitive& pr = scene.primitives[t.prim];
+    std::vector<int32_t>& sl = slot[t.prim];
+    if (sl.empty()) sl.assign(pr.positions_m.size(), -1);
+    for (int k = 0; k < 3; ++k) {
+      uint32_t v = pr.indices[3 * t.index + k];
+      if (sl[v] < 0) { sl[v] = int32_t(keys.size()); keys.push_back(key_of(pr, v)); }
+      corner[i][k] = uint32_t(sl[v]);
+    }
+  }
+  std::vector<uint32_t> ids = weld(std::move(keys));
+  for (auto& c : corner)
+    for (uint32_t& k : c) k = ids[k];
+  return corner;
+}
+
+// Triangle adjacency through shared welded edges (CSR, neighbours sorted).
 struct Adjacency {
-  std::vector<uint32_t> offsets, neighbours;  // CSR
+  std::vector<uint32_t> offsets, neighbours;
 };
 
 Adjacency build_adjacency(const std::vector<std::array<uint32_t, 3>>& welded) {
-  std::unordered_map<uint64_t, std::vector<uint32_t>> edges;
-  edges.reserve(welded.size() * 2);
+  struct EdgeUse { uint64_t key; uint32_t tri; };
+  std::vector<EdgeUse> uses;
+  uses.reserve(welded.size() * 3);
   for (uint32_t t = 0; t < welded.size(); ++t)
     for (int k = 0; k < 3; ++k) {
       uint32_t a = welded[t][k], b = welded[t][(k + 1) % 3];
-      if (a == b) continue;
-      uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
-      edges[key].push_back(t);
+      if (a != b) uses.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), t});
     }
-  std::vector<std::vector<uint32_t>> nb(welded.size());
-  for (uint32_t t = 0; t < welded.size(); ++t)
-    for (int k = 0; k < 3; ++k) {
-      uint32_t a = welded[t][k], b = welded[t][(k + 1) % 3];
-      if (a == b) continue;
-      uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
-      for (uint32_t o : edges[key])
-        if (o != t) nb[t].push_back(o);
-    }
+  tbb::parallel_sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+    return x.key < y.key || (x.key == y.key && x.tri < y.tri);
+  });
+  // Every pair of triangles on one edge are neighbours (non-manifold edges too):
+  // count, then fill the CSR rows, then sort and dedupe each short row.
   Adjacency adj;
-  adj.offsets.push_back(0);
-  for (auto& v : nb) {
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
-    adj.neighbours.insert(adj.neighbours.end(), v.begin(), v.end());
-    adj.offsets.push_back(uint32_t(adj.neighbours.size()));
+  adj.offsets.assign(welded.size() + 1, 0);
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<uint32_t> fill;
+    if (pass == 1) {
+      for (size_t t = 0; t < welded.size(); ++t) adj.offsets[t + 1] += adj.offsets[t];
+      adj.neighbours.resize(adj.offsets.back());
+      fill.assign(adj.offsets.begin(), adj.offsets.end() - 1);
+    }
+    for (size_t i = 0; i < uses.size();) {
+      size_t j = i;
+      while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+      for (size_t p = i; p < j; ++p)
+        for (size_t q = i; q < j; ++q) {
+          if (uses[p].tri == uses[q].tri) continue;
+          if (pass == 0) ++adj.offsets[uses[p].tri + 1];
+          else adj.neighbours[fill[uses[p].tri]++] = uses[q].tri;
+        }
+      i = j;
+    }
   }
+  std::vector<uint32_t> packed;
+  packed.reserve(adj.neighbours.size());
+  std::vector<uint32_t> offsets(welded.size() + 1, 0);
+  for (size_t t = 0; t < welded.size(); ++t) {
+    auto b = adj.neighbours.begin() + adj.offsets[t], e = adj.neighbours.begin() + adj.offsets[t + 1];
+    std::sort(b, e);
+    e = std::unique(b, e);
+    packed.insert(packed.end(), b, e);
+    offsets[t + 1] = uint32_t(packed.size());
+  }
+  adj.neighbours.swap(packed);
+  adj.offsets.swap(offsets);
   return adj;
 }
 
@@ -104,6 +170,37 @@ struct PlaneGrid {
       for (int64_t x = x0; x <= x1; ++x) f((uint64_t(uint32_t(int32_t(x))) << 32) | uint32_t(int32_t(y)));
   }
 };
+
+// Whether any two triangles of a chart (3 corners each) overlap, with a flat grid
+// of about one cell per triangle over the chart's bounding box.
+bool any_overlap(const std::vector<glm::dvec2>& corners, double eps) {
+  size_t n = corners.size() / 3;
+  if (n < 2) return false;
+  glm::dvec2 lo(1e300), hi(-1e300);
+  for (const glm::dvec2& q : corners) { lo = glm::min(lo, q); hi = glm::max(hi, q); }
+  glm::dvec2 ext = glm::max(hi - lo, glm::dvec2(1e-300));
+  double cell = std::sqrt(ext.x * ext.y / double(n));
+  if (!(cell > 0)) cell = std::max(ext.x, ext.y);
+  int gx = std::clamp(int(ext.x / cell) + 1, 1, 4096), gy = std::clamp(int(ext.y / cell) + 1, 1, 4096);
+  std::vector<std::vector<uint32_t>> cells(size_t(gx) * gy);
+  auto range = [&](const glm::dvec2* q, int* x0, int* x1, int* y0, int* y1) {
+    glm::dvec2 a = glm::min(q[0], glm::min(q[1], q[2])) - lo, b = glm::max(q[0], glm::max(q[1], q[2])) - lo;
+    *x0 = std::clamp(int(a.x / ext.x * gx), 0, gx - 1); *x1 = std::clamp(int(b.x / ext.x * gx), 0, gx - 1);
+    *y0 = std::clamp(int(a.y / ext.y * gy), 0, gy - 1); *y1 = std::clamp(int(b.y / ext.y * gy), 0, gy - 1);
+  };
+  for (uint32_t t = 0; t < n; ++t) {
+    int x0, x1, y0, y1;
+    range(&corners[3 * t], &x0, &x1, &y0, &y1);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        std::vector<uint32_t>& c = cells[size_t(y) * gx + x];
+        for (uint32_t o : c)
+          if (interiors_overlap(&corners[3 * t], &corners[3 * o], eps)) return true;
+        c.push_back(t);
+      }
+  }
+  return false;
+}
 
 }  // namespace
 
@@ -179,18 +276,10 @@ bool split_chart(const Chart& c, Chart* a, Chart* b) {
 static void build_uv1_charts(const Scene& scene, const Surface& surface, const std::vector<uint32_t>& members,
                              std::vector<Chart>& charts) {
   // Weld on (position, uv1): the user's seams stay seams.
-  std::unordered_map<WeldKey, uint32_t, WeldHash> ids;
-  std::vector<std::array<uint32_t, 3>> welded(members.size());
-  for (size_t i = 0; i < members.size(); ++i) {
-    const SurfaceTriangle& t = surface.triangles[members[i]];
-    const Primitive& pr = scene.primitives[t.prim];
-    for (int k = 0; k < 3; ++k) {
-      uint32_t v = pr.indices[3 * t.index + k];
-      WeldKey key = make_key(pr.positions_m[v], glm::dvec2(pr.uv1[v]));
-      auto it = ids.emplace(key, uint32_t(ids.size())).first;
-      welded[i][k] = it->second;
-    }
-  }
+  std::vector<std::array<uint32_t, 3>> welded = weld_corners(scene, surface, members, [](const Primitive& pr, uint32_t v) {
+    const glm::dvec3& p = pr.positions_m[v];
+    return Key5{p.x, p.y, p.z, double(pr.uv1[v].x), double(pr.uv1[v].y)};
+  });
   Adjacency adj = build_adjacency(welded);
   std::vector<int32_t> comp(members.size(), -1);
   for (size_t seed = 0; seed < members.size(); ++seed) {
@@ -234,22 +323,19 @@ static void build_uv1_charts(const Scene& scene, const Surface& surface, const s
 
 static void build_grown_charts(const Scene& scene, const Surface& surface, const std::vector<uint32_t>& members,
                                const ChartSettings& settings, ChartStats* stats, std::vector<Chart>& charts) {
-  std::unordered_map<WeldKey, uint32_t, WeldHash> ids;
-  std::vector<std::array<uint32_t, 3>> welded(members.size());
   std::vector<glm::dvec3> normals(members.size());
   std::vector<double> areas(members.size());
   for (size_t i = 0; i < members.size(); ++i) {
-    const SurfaceTriangle& t = surface.triangles[members[i]];
     glm::dvec3 p[3];
-    triangle_positions(scene, t, p);
+    triangle_positions(scene, surface.triangles[members[i]], p);
     glm::dvec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
     areas[i] = 0.5 * glm::length(n);
     normals[i] = glm::normalize(n);
-    for (int k = 0; k < 3; ++k) {
-      auto it = ids.emplace(make_key(p[k]), uint32_t(ids.size())).first;
-      welded[i][k] = it->second;
-    }
   }
+  std::vector<std::array<uint32_t, 3>> welded = weld_corners(scene, surface, members, [](const Primitive& pr, uint32_t v) {
+    const glm::dvec3& p = pr.positions_m[v];
+    return Key5{p.x, p.y, p.z, 0.0, 0.0};
+  });
   Adjacency adj = build_adjacency(welded);
   const double cos_cone = std::cos(settings.cone_degrees * M_PI / 180.0);
   std::vector<uint8_t> assigned(members.size(), 0);
@@ -279,9 +365,15 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
     grid.cell = std::max(1e-12, 2.0 * std::sqrt(areas[seed]));
     std::vector<uint32_t> local;
     std::vector<glm::dvec2> corners;
+    bool checked = false;  // test every new triangle against the chart so far
     auto accept = [&](uint32_t t) {
       glm::dvec2 q[3];
       project(t, q);
+      if (!checked) {
+        local.push_back(t);
+        for (int k = 0; k < 3; ++k) corners.push_back(q[k]);
+        return true;
+      }
       double eps = 1e-9 * grid.cell;
       bool overlap = false;
       grid.for_cells(q, [&](uint64_t key) {
@@ -301,22 +393,35 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
       });
       return true;
     };
-    accept(uint32_t(seed));
-    assigned[seed] = 1;
-    std::deque<uint32_t> queue{uint32_t(seed)};
+    // Grow breadth-first within the normal cone. Most charts never overlap
+    // themselves, so the first growth skips the overlap test and the whole chart
+    // is checked once; only a chart that does overlap is grown again with every
+    // triangle tested as it joins.
     bool stopped_by_overlap = false;
-    while (!queue.empty()) {
-      uint32_t t = queue.front();
-      queue.pop_front();
-      for (uint32_t k = adj.offsets[t]; k < adj.offsets[t + 1]; ++k) {
-        uint32_t o = adj.neighbours[k];
-        if (assigned[o] || stamp[o] == seed_id) continue;
-        stamp[o] = seed_id;
-        if (glm::dot(normals[o], n) < cos_cone) continue;
-        if (!accept(o)) { stopped_by_overlap = true; continue; }
-        assigned[o] = 1;
-        queue.push_back(o);
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      checked = attempt == 1;
+      local.clear();
+      corners.clear();
+      grid.cells.clear();
+      accept(uint32_t(seed));
+      assigned[seed] = 1;
+      std::deque<uint32_t> queue{uint32_t(seed)};
+      while (!queue.empty()) {
+        uint32_t t = queue.front();
+        queue.pop_front();
+        for (uint32_t k = adj.offsets[t]; k < adj.offsets[t + 1]; ++k) {
+          uint32_t o = adj.neighbours[k];
+          if (assigned[o] || stamp[o] == seed_id) continue;
+          stamp[o] = seed_id;
+          if (glm::dot(normals[o], n) < cos_cone) continue;
+          if (!accept(o)) { stopped_by_overlap = true; continue; }
+          assigned[o] = 1;
+          queue.push_back(o);
+        }
       }
+      if (checked || !any_overlap(corners, 1e-9 * grid.cell)) break;
+      for (uint32_t t : local) assigned[t] = 0;  // grow again, checked
+      ++seed_id;
     }
     if (stopped_by_overlap && stats) ++stats->overlap_splits;
     Chart c;

@@ -21,6 +21,17 @@ TriangleShader::TriangleShader(const Scene& scene, const SurfaceTriangle& tri, i
   }
   linear_ = quantity == BakeQuantity::Illuminance || !material_->textured();
   for (int k = 0; k < 3; ++k) vertex_value_[k] = eval(k == 1, k == 2);
+  const Material& m = *material_;
+  color_only_ = !linear_ && m.color_texture >= 0 && m.ktd_texture < 0 && m.self_lum_texture < 0;
+  const float kd = m.kd_from_ktd ? 1.0f - m.ktd : m.kd;
+  for (int k = 0; k < 3; ++k) {
+    glm::vec3 seen = side ? e_back_[k] : e_front_[k], through = side ? e_front_[k] : e_back_[k];
+    factor_[k] = m.color * (kd * seen + m.ktd * through) * kInvPi;
+  }
+}
+
+glm::vec3 TriangleShader::sample_color(glm::vec2 uv) const {
+  return glm::vec3(sample_texture(scene_->textures[material_->color_texture], uv, lod_[0]));
 }
 
 void TriangleShader::set_footprint(double out_texels_per_uv_area) {

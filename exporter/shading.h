@@ -27,6 +27,14 @@ public:
   bool linear() const { return linear_; }
   glm::vec3 vertex_value(int k) const { return vertex_value_[k]; }
 
+  // When only the base colour is textured, L = tex(uv) * A + SelfLum with A
+  // linear over the triangle: the bake's textured fast path uses these.
+  bool color_texture_only() const { return color_only_; }
+  glm::vec3 color_factor(int k) const { return factor_[k]; }  // A at corner k
+  glm::vec2 uv0(int k) const { return uv0_[k]; }
+  glm::vec3 self_luminance() const { return material_->self_lum_nits; }
+  glm::vec3 sample_color(glm::vec2 uv) const;
+
   // Per texture slot: source texels per unit of uv0 area, for the footprint filter.
   // Set the mip level of each slot from the ratio of output texel area to uv0 area.
   void set_footprint(double output_texels_per_uv0_area);
@@ -38,6 +46,8 @@ private:
   int side_;
   BakeQuantity quantity_;
   bool linear_;
+  bool color_only_ = false;
+  glm::vec3 factor_[3];
   glm::vec2 uv0_[3]{};
   glm::vec3 e_front_[3], e_back_[3];
   glm::vec3 vertex_value_[3];

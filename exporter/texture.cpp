@@ -18,19 +18,40 @@ static inline int wrap_index(int i, int n, Wrap w) {
   return 0;
 }
 
-glm::vec4 sample_level(const TextureLevel& lv, Wrap ws, Wrap wt, glm::vec2 uv) {
-  // Texel centres sit at (i + 0.5) / n.
-  double x = double(uv.x) * lv.width - 0.5, y = double(uv.y) * lv.height - 0.5;
-  double fx = std::floor(x), fy = std::floor(y);
-  // Keep huge coordinates finite before converting to int (repeat modes are periodic).
-  if (std::fabs(fx) > 1e8 || std::fabs(fy) > 1e8) {
-    fx = std::fmod(fx, 2.0 * lv.width);
-    fy = std::fmod(fy, 2.0 * lv.height);
+// floor() for values well inside int's range, without a libm call.
+static inline int ifloor(float x) {
+  int i = int(x);
+  return i - (x < float(i));
+}
+
+// Indices of the two taps i and i+1 along one axis.
+static inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
+  if (w == Wrap::Repeat) {
+    int m = unsigned(i) < unsigned(n) ? i : wrap_index(i, n, w);
+    *a = m;
+    *b = m + 1 == n ? 0 : m + 1;
+  } else if (w == Wrap::ClampToEdge) {
+    *a = i < 0 ? 0 : (i >= n ? n - 1 : i);
+    *b = i + 1 < 0 ? 0 : (i + 1 >= n ? n - 1 : i + 1);
+  } else {
+    *a = wrap_index(i, n, w);
+    *b = wrap_index(i + 1, n, w);
   }
-  float tx = float(x - std::floor(x)), ty = float(y - std::floor(y));
-  int x0 = int(fx), y0 = int(fy);
-  int xa = wrap_index(x0, lv.width, ws), xb = wrap_index(x0 + 1, lv.width, ws);
-  int ya = wrap_index(y0, lv.height, wt), yb = wrap_index(y0 + 1, lv.height, wt);
+}
+
+glm::vec4 sample_level(const TextureLevel& lv, Wrap ws, Wrap wt, glm::vec2 uv) {
+  // Texel centres sit at (i + 0.5) / n. Repeat modes are periodic, so far-away
+  // coordinates are brought near the texture first (keeps float precision and
+  // the int conversion in range); clamping needs no such care.
+  float u = uv.x, v = uv.y;
+  if (!(std::fabs(u) < 1e4f)) u = ws == Wrap::ClampToEdge ? std::clamp(u, -1.0f, 2.0f) : u - 2.0f * std::floor(0.5f * u);
+  if (!(std::fabs(v) < 1e4f)) v = wt == Wrap::ClampToEdge ? std::clamp(v, -1.0f, 2.0f) : v - 2.0f * std::floor(0.5f * v);
+  float x = u * float(lv.width) - 0.5f, y = v * float(lv.height) - 0.5f;
+  int x0 = ifloor(x), y0 = ifloor(y);
+  float tx = x - float(x0), ty = y - float(y0);
+  int xa, xb, ya, yb;
+  wrap_pair(x0, lv.width, ws, &xa, &xb);
+  wrap_pair(y0, lv.height, wt, &ya, &yb);
   const glm::vec4* row_a = &lv.texels[size_t(ya) * lv.width];
   const glm::vec4* row_b = &lv.texels[size_t(yb) * lv.width];
   glm::vec4 top = row_a[xa] + (row_a[xb] - row_a[xa]) * tx;

@@ -1,1 +1,177 @@
-int main(){return 0;}
+// lumitex's benchmark tool (not a test):
+//   lumitex_bench generate BOXES SUBDIV TEXTURED OUT_DIR
+//       writes OUT_DIR/scene.gltf (+ scene.bin, texture): BOXES boxes of 2 m, each
+//       face SUBDIV x SUBDIV quads, lit by a few point lights; TEXTURED 0 or 1.
+//   lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]
+//       runs the pipeline up to packing at a fixed density, then times the bake
+//       kernel (rasterize + luminance) and the display mapping (tone map, sRGB,
+//       dither, gutters) over every chart, and prints texels per second.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include "exporter/pipeline.h"
+#include "formats/gltf_reader.h"
+#include "formats/image_io.h"
+
+using namespace lumitex;
+
+static int generate(int boxes, int subdiv, bool textured, const std::string& out) {
+  std::filesystem::create_directories(out);
+  std::vector<float> pos, lux, uv;
+  std::vector<uint32_t> idx;
+  const int grid = int(std::ceil(std::sqrt(double(boxes))));
+  const glm::dvec3 lights[3] = {{grid * 1.0, 12.0, grid * 1.0}, {grid * 3.0, 6.0, grid * 0.5}, {grid * 0.5, 4.0, grid * 3.0}};
+  const double cd[3] = {2e6, 3e5, 2e5};
+  nlohmann::json doc = {{"asset", {{"version", "2.0"}, {"generator", "lumitex_bench"}}}, {"scene", 0}};
+  nlohmann::json nodes = nlohmann::json::array(), meshes = nlohmann::json::array(), accessors = nlohmann::json::array(),
+                 views = nlohmann::json::array();
+  std::vector<uint8_t> bin;
+  auto view = [&](const void* d, size_t n) {
+    while (bin.size() % 4) bin.push_back(0);
+    views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}});
+    bin.insert(bin.end(), (const uint8_t*)d, (const uint8_t*)d + n);
+    return int(views.size()) - 1;
+  };
+  // One mesh per box, so charts, nodes and primitives scale like a real scene.
+  for (int b = 0; b < boxes; ++b) {
+    glm::dvec3 o(4.0 * (b % grid), 0.0, 4.0 * (b / grid));
+    pos.clear(); lux.clear(); uv.clear(); idx.clear();
+    for (int f = 0; f < 6; ++f) {
+      int axis = f / 2;
+      double sgn = f % 2 ? -1.0 : 1.0;
+      glm::dvec3 n(0.0);
+      n[axis] = sgn;
+      glm::dvec3 du(0.0), dv(0.0);
+      du[(axis + 1) % 3] = 2.0;
+      dv[(axis + 2) % 3] = 2.0;
+      if (sgn < 0) std::swap(du, dv);
+      glm::dvec3 corner = o + glm::dvec3(1.0) + n - 0.5 * du - 0.5 * dv;
+      uint32_t base = uint32_t(pos.size() / 3);
+      for (int j = 0; j <= subdiv; ++j)
+        for (int i = 0; i <= subdiv; ++i) {
+          glm::dvec3 p = corner + du * (double(i) / subdiv) + dv * (double(j) / subdiv);
+          double e = 5.0;
+          for (int l = 0; l < 3; ++l) {
+            glm::dvec3 d = lights[l] - p;
+            double c = glm::dot(glm::normalize(d), n);
+            if (c > 0) e += cd[l] * c / glm::dot(d, d);
+          }
+          pos.insert(pos.end(), {float(p.x), float(p.y), float(p.z)});
+          lux.insert(lux.end(), {float(e), float(e * 0.95), float(e * 0.85)});
+          uv.insert(uv.end(), {float(2.0 * i / subdiv), float(2.0 * j / subdiv)});
+        }
+      for (int j = 0; j < subdiv; ++j)
+        for (int i = 0; i < subdiv; ++i) {
+          uint32_t a = base + j * (subdiv + 1) + i;
+          idx.insert(idx.end(), {a, a + 1, a + subdiv + 2, a, a + subdiv + 2, a + subdiv + 1});
+        }
+    }
+    nlohmann::json attrs;
+    int vp = view(pos.data(), pos.size() * 4), ve = view(lux.data(), lux.size() * 4), vi = view(idx.data(), idx.size() * 4);
+    size_t nv = pos.size() / 3;
+    accessors.push_back({{"bufferView", vp}, {"componentType", 5126}, {"type", "VEC3"}, {"count", nv}});
+    attrs["POSITION"] = accessors.size() - 1;
+    accessors.push_back({{"bufferView", ve}, {"componentType", 5126}, {"type", "VEC3"}, {"count", nv}});
+    attrs["_ILLUMINANCE_FRONT"] = accessors.size() - 1;
+    if (textured) {
+      int vu = view(uv.data(), uv.size() * 4);
+      accessors.push_back({{"bufferView", vu}, {"componentType", 5126}, {"type", "VEC2"}, {"count", nv}});
+      attrs["TEXCOORD_0"] = accessors.size() - 1;
+    }
+    accessors.push_back({{"bufferView", vi}, {"componentType", 5125}, {"type", "SCALAR"}, {"count", idx.size()}});
+    meshes.push_back({{"name", "box" + std::to_string(b)},
+                      {"primitives", {{{"attributes", attrs}, {"indices", accessors.size() - 1}, {"material", 0}}}}});
+    nodes.push_back({{"name", "box" + std::to_string(b)}, {"mesh", b}});
+  }
+  nlohmann::json mat = {{"name", "concrete"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.7, 0.7, 0.7, 1}}, {"metallicFactor", 0}}}};
+  if (textured) {
+    // A 256 x 256 pattern, repeated twice per face.
+    std::vector<uint8_t> px(256 * 256 * 3);
+    for (int y = 0; y < 256; ++y)
+      for (int x = 0; x < 256; ++x)
+        for (int c = 0; c < 3; ++c) px[(y * 256 + x) * 3 + c] = uint8_t(128 + 100 * std::sin(x * 0.1 + c) * std::cos(y * 0.07));
+    PngOptions po;
+    if (!write_png_rgb(out + "/pattern.png", 256, 256, px.data(), po).ok()) return 1;
+    doc["images"] = {{{"uri", "pattern.png"}}};
+    doc["textures"] = {{{"source", 0}}};
+    mat["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  }
+  std::vector<int> roots(boxes);
+  for (int b = 0; b < boxes; ++b) roots[b] = b;
+  doc["scenes"] = {{{"nodes", roots}}};
+  doc["nodes"] = nodes;
+  doc["meshes"] = meshes;
+  doc["materials"] = {mat};
+  doc["accessors"] = accessors;
+  doc["bufferViews"] = views;
+  doc["buffers"] = {{{"uri", "scene.bin"}, {"byteLength", bin.size()}}};
+  std::ofstream(out + "/scene.bin", std::ios::binary).write((const char*)bin.data(), bin.size());
+  std::ofstream(out + "/scene.gltf") << doc.dump();
+  std::printf("generated %s: %d boxes, %zu triangles\n", out.c_str(), boxes, size_t(boxes) * 12 * subdiv * subdiv);
+  return 0;
+}
+
+static double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+static int kernel(const std::string& path, double tpm, int threads) {
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+  StatusOr<Scene> sc = read_gltf(path);
+  if (!sc.ok()) { std::fprintf(stderr, "%s\n", sc.status().message().c_str()); return 1; }
+  const Scene& s = sc.value();
+  Surface surf = collect_surface(s);
+  SceneStats stats = compute_scene_stats(s, surf, 1 << 20);
+  DisplayMapping mapping;
+  mapping.tone = make_tone_mapper(ToneMapSettings(), stats);
+  std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+  DensitySettings ds;
+  ds.min_texels_per_metre = ds.max_texels_per_metre = tpm;
+  choose_densities(s, surf, ds, false, [](double) { return 0.0; }, charts, nullptr);
+  PackSettings ps;
+  PackResult pr = pack_charts(charts, ps);
+  std::vector<ChartTexels> texels(charts.size());
+  // The kernel alone: rasterize and evaluate the luminance of every texel.
+  double best_bake = 1e30;
+  uint64_t baked = 0;
+  for (int rep = 0; rep < 3; ++rep) {
+    double t0 = now_s();
+    tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
+      bake_chart_values(s, surf, charts[i], ps.gutter, BakeQuantity::Luminance, &texels[i]);
+    });
+    best_bake = std::min(best_bake, now_s() - t0);
+  }
+  for (const ChartTexels& t : texels) baked += t.owned + t.edge;
+  // The display mapping and gutters, into atlas-sized buffers.
+  std::vector<std::vector<uint8_t>> atlases(pr.atlas_sizes.size());
+  for (size_t a = 0; a < atlases.size(); ++a) atlases[a].assign(size_t(pr.atlas_sizes[a]) * pr.atlas_sizes[a] * 3, 0);
+  double t1 = now_s();
+  tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
+    map_chart_to_atlas(texels[i], charts[i], mapping, atlases[charts[i].atlas].data(), pr.atlas_sizes[charts[i].atlas]);
+  });
+  double map_s = now_s() - t1;
+  std::printf("{\"triangles\": %zu, \"charts\": %zu, \"atlases\": %zu, \"texels\": %llu, \"bake_s\": %.4f, "
+              "\"bake_texels_per_s\": %.4g, \"map_s\": %.4f, \"map_texels_per_s\": %.4g, \"threads\": %d}\n",
+              s.triangle_count(), charts.size(), pr.atlas_sizes.size(), (unsigned long long)baked, best_bake,
+              baked / best_bake, map_s, baked / map_s, threads);
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  if (argc >= 6 && std::strcmp(argv[1], "generate") == 0)
+    return generate(std::atoi(argv[2]), std::atoi(argv[3]), std::atoi(argv[4]) != 0, argv[5]);
+  if (argc >= 4 && std::strcmp(argv[1], "kernel") == 0)
+    return kernel(argv[2], std::atof(argv[3]), argc >= 5 ? std::atoi(argv[4]) : 0);
+  std::fprintf(stderr, "usage: lumitex_bench generate BOXES SUBDIV TEXTURED OUT_DIR\n"
+                       "       lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]\n");
+  return 2;
+}
