@@ -14,7 +14,7 @@ struct ExportJob {
   std::string input, output_dir;
   ExportSettings settings;
   std::string false_color_table_path;
-  int png_level = 2;
+  int png_level = 6;
   std::function<void(const std::string& line)> log;  // progress lines; may be empty
 };
 

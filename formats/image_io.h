@@ -15,8 +15,12 @@ namespace lumitex {
 StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb);
 
 struct PngOptions {
-  int compression_level = 2;  // zlib level; see docs/BENCHMARKS.md for the trade
-  int filter = 0;             // libpng filter set; 0 lets libpng choose
+  // zlib level and libpng row filters; docs/BENCHMARKS.md has the measurements.
+  // No filter is both faster and smaller on lumitex's atlases: the 8x8 ordered
+  // dither repeats every 8 texels, which deflate's matches find and prediction
+  // filters scramble.
+  int compression_level = 6;
+  int filter = 8;  // PNG_FILTER_NONE; 0 lets libpng choose adaptively
 };
 
 // Writes 8-bit RGB as PNG.

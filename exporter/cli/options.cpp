@@ -72,7 +72,7 @@ const std::vector<Option>& options() {
          return Status(); }},
       {"--false-color-table", "FILE", "bands for --false-color, one 'LOWER_BOUND R G B' a line (default: ten logarithmic bands)",
        [](CliOptions& o, const std::string& v) { o.false_color_table_path = v; return Status(); }},
-      {"--png-level", "N", "zlib level of the atlas PNGs, 0..9 (default 2; see docs/BENCHMARKS.md)",
+      {"--png-level", "N", "zlib level of the atlas PNGs, 0..9 (default 6; rows unfiltered; see docs/BENCHMARKS.md)",
        [](CliOptions& o, const std::string& v) { return integer("--png-level", v, 0, 9, &o.png_level); }},
       {"--chart-cone", "DEG", "a generated chart keeps its normals within this angle of its first triangle's, 1..89 (default 30)",
        [](CliOptions& o, const std::string& v) { return number("--chart-cone", v, 1, 89, &o.settings.charts.cone_degrees); }},

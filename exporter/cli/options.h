@@ -14,7 +14,7 @@ struct CliOptions {
   std::string input, output;
   ExportSettings settings;
   std::string false_color_table_path;
-  int png_level = 2;
+  int png_level = 6;
   bool quiet = false;
   bool help = false, version = false;
 };

@@ -6,6 +6,9 @@
 //       runs the pipeline up to packing at a fixed density, then times the bake
 //       kernel (rasterize + luminance) and the display mapping (tone map, sRGB,
 //       dither, gutters) over every chart, and prints texels per second.
+//   lumitex_bench png LEVEL FILTER ATLAS.png...
+//       re-encodes atlases with a zlib level and libpng filter set (0: libpng's
+//       choice, 8 none, 16 sub, 32 up, 64 avg, 128 paeth, 248 all); time and bytes.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -166,12 +169,34 @@ static int kernel(const std::string& path, double tpm, int threads) {
   return 0;
 }
 
+// Re-encodes PNG atlases with a zlib level and a libpng filter set: time and bytes.
+static int png(int level, int filter, int argc, char** argv) {
+  double seconds = 0;
+  size_t bytes = 0;
+  for (int i = 0; i < argc; ++i) {
+    StatusOr<RgbImage> img = read_image_rgb8(argv[i]);
+    if (!img.ok()) { std::fprintf(stderr, "%s\n", img.status().message().c_str()); return 1; }
+    PngOptions o;
+    o.compression_level = level;
+    o.filter = filter;
+    std::string out = std::filesystem::temp_directory_path() / "lumitex_bench_png.png";
+    double t0 = now_s();
+    if (!write_png_rgb(out, img.value().width, img.value().height, img.value().pixels.data(), o).ok()) return 1;
+    seconds += now_s() - t0;
+    bytes += std::filesystem::file_size(out);
+  }
+  std::printf("{\"level\": %d, \"filter\": %d, \"seconds\": %.3f, \"bytes\": %zu}\n", level, filter, seconds, bytes);
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc >= 5 && std::strcmp(argv[1], "png") == 0) return png(std::atoi(argv[2]), std::atoi(argv[3]), argc - 4, argv + 4);
   if (argc >= 6 && std::strcmp(argv[1], "generate") == 0)
     return generate(std::atoi(argv[2]), std::atoi(argv[3]), std::atoi(argv[4]) != 0, argv[5]);
   if (argc >= 4 && std::strcmp(argv[1], "kernel") == 0)
     return kernel(argv[2], std::atof(argv[3]), argc >= 5 ? std::atoi(argv[4]) : 0);
   std::fprintf(stderr, "usage: lumitex_bench generate BOXES SUBDIV TEXTURED OUT_DIR\n"
-                       "       lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]\n");
+                       "       lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]\n"
+                       "       lumitex_bench png LEVEL FILTER ATLAS.png...\n");
   return 2;
 }
