@@ -3,12 +3,16 @@
 # time and peak memory on generated scenes of 10k..2M triangles, and the PNG
 # zlib level's trade of time against bytes. Prints a Markdown report; the
 # figures in docs/BENCHMARKS.md come from it.
-#   scripts/bench/run.sh [WORK_DIR]      (default /tmp/lumitex-bench)
+#   scripts/bench/run.sh [WORK_DIR] [SECTIONS]
+#     WORK_DIR default /tmp/lumitex-bench; SECTIONS a list of kernel, export, png,
+#     filters (default all). Run it on an otherwise idle machine.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
 scripts/setup.sh >/dev/null 2>&1 || scripts/setup.sh
 work=${1:-/tmp/lumitex-bench}
+sections=${2:-kernel export png filters}
+want() { case " $sections " in *" $1 "*) return 0;; esac; return 1; }
 mkdir -p "$work"
 B=build/lumitex_bench
 L=build/lumitex
@@ -26,6 +30,7 @@ for spec in "13:10k" "130:100k" "1302:1M" "2604:2M"; do
 done
 [ -f "$work/tex100k/scene.gltf" ] || $B generate 130 8 1 "$work/tex100k" >/dev/null
 
+if want kernel; then
 echo "## Bake kernel (rasterize + luminance), best of 3"
 echo
 echo "| scene | material | threads | texels | seconds | Mtexels/s |"
@@ -49,7 +54,9 @@ echo "Display mapping (tone map, sRGB, dither, gutters) on the same texels, 2 th
 r=$($B kernel "$work/100k/scene.gltf" $TPM 2)
 python3 -c "import json,sys; r=json.loads(sys.argv[1]); print(f\"{r['map_texels_per_s']/1e6:.0f} Mtexels/s\")" "$r"
 echo
+fi
 
+if want export || want filters; then
 echo "## Whole export, $TPM texels per metre, PNG level 6 unfiltered (the default), 2 threads"
 echo
 echo "| triangles | atlases | texels | wall s | peak RSS MB | read | charts | density | bake+encode | meshes | PNG encode CPU s |"
@@ -69,7 +76,9 @@ print(f"| {r['input_triangles']:,} | {r['atlases']['count']} | {r['texels']['bak
 PY
 done
 echo
+fi
 
+if want png; then
 echo "## PNG zlib level on the 2M-triangle scene"
 echo
 echo "| level (unfiltered) | wall s | atlas bytes | PNG encode CPU s |"
@@ -85,3 +94,24 @@ for level in 0 1 2 4 6 9; do
   echo "| $level | $wall | $bytes | $cpu |"
   rm -rf "$out"
 done
+echo
+fi
+
+if want filters; then
+echo "## PNG row filters: re-encoding the first 4 atlases of the 2M scene (1 thread)"
+echo
+echo "| level | filter | seconds | bytes |"
+echo "|---|---|---|---|"
+atl=$(ls "$work"/out_2M/scene_atlas_0[0-3].png)
+for level in 1 4 6; do
+  for filter in 0 8 16 128; do
+    r=$($B png $level $filter $atl)
+    python3 - "$r" <<'PY'
+import json, sys
+r = json.loads(sys.argv[1])
+names = {0: "adaptive (libpng's choice)", 8: "none", 16: "sub", 128: "paeth"}
+print(f"| {r['level']} | {names[r['filter']]} | {r['seconds']:.3f} | {r['bytes']:,} |")
+PY
+  done
+done
+fi
