@@ -31,6 +31,7 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(draco REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 
 set(LUMITEX_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
@@ -62,11 +63,17 @@ add_library(lumitex_formats STATIC
   formats/report_json.cpp
   formats/false_color_table.cpp
   formats/output_dir.cpp
-  formats/export_job.cpp)
+  formats/export_job.cpp
+  formats/glb_builder.cpp
+  formats/draco_codec.cpp
+  formats/writer_common.cpp
+  formats/gltf_writer.cpp
+  formats/vrml_writer.cpp
+  formats/baseline_writer.cpp)
 target_include_directories(lumitex_formats PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(lumitex_formats SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(lumitex_formats PUBLIC lumitex_engine
-  PRIVATE PkgConfig::OIIO draco::draco nlohmann_json::nlohmann_json)
+  PRIVATE PkgConfig::OIIO draco::draco nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_options(lumitex_formats PRIVATE ${LUMITEX_WARNINGS})
 set_source_files_properties(formats/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
 

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <mutex>
 
+#include "formats/baseline_writer.h"
 #include "formats/false_color_table.h"
 #include "formats/gltf_reader.h"
 #include "formats/image_io.h"
@@ -16,10 +17,10 @@ namespace lumitex {
 
 namespace {
 
-std::string atlas_name(const std::string& stem, int index, int count) {
+std::string atlas_name(const std::string& stem, int index, const char* ext) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%0*d", count > 100 ? 3 : 2, index);
-  return stem + "_atlas_" + buf + ".png";
+  std::snprintf(buf, sizeof buf, "%02d", index);
+  return stem + "_atlas_" + buf + "." + ext;
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -56,12 +57,12 @@ ExportOutcome run_export(const ExportJob& job) {
 
   // Atlases are encoded as soon as each is baked, on the thread that baked it.
   std::mutex names_mutex;
-  std::vector<std::string> atlas_files;
   std::vector<std::pair<int, std::string>> paths;
   double encode_cpu_s = 0;
-  int n_atlases_hint = 0;
   PngOptions png;
   png.compression_level = job.png_level;
+  ImageWriteOptions image = job.image;
+  image.png = png;
   settings.progress = [&](const std::string& stage, double f) {
     if (stage == "bake" && f > 0) {
       std::lock_guard<std::mutex> l(names_mutex);
@@ -74,7 +75,7 @@ ExportOutcome run_export(const ExportJob& job) {
     }
   };
   AtlasSink sink = [&](const AtlasImage& img) -> Status {
-    std::string name = atlas_name(stem, img.index, std::max(n_atlases_hint, img.index + 1));
+    std::string name = atlas_name(stem, img.index, image_extension(image.format));
     std::string path;
     {
       std::lock_guard<std::mutex> l(names_mutex);
@@ -82,7 +83,7 @@ ExportOutcome run_export(const ExportJob& job) {
       paths.emplace_back(img.index, name);
     }
     auto t0 = std::chrono::steady_clock::now();
-    Status s = write_png_rgb(path, img.size, img.size, img.rgb, png);
+    Status s = write_image_rgb(path, img.size, img.size, img.rgb, image);
     std::lock_guard<std::mutex> l(names_mutex);
     encode_cpu_s += seconds_since(t0);
     return s;
@@ -98,12 +99,50 @@ ExportOutcome run_export(const ExportJob& job) {
   files.atlases.resize(baked.atlas_sizes.size());
   for (const auto& p : paths) files.atlases[p.first] = p.second;
   files.png_compression_level = job.png_level;
+  files.image_format = image_extension(image.format);
+  std::vector<AtlasFile> atlas_files(baked.atlas_sizes.size());
+  for (const auto& p : paths) atlas_files[p.first] = {p.second, dir.tmp_path(p.second), image_mime(image.format)};
   if (baked.mapping.false_color) {
     RgbImage legend = render_legend(baked.mapping.table, baked.false_color);
     files.legend = stem + "_legend.png";
     Status s = write_png_rgb(dir.path_for(files.legend), legend.width, legend.height, legend.pixels.data(), png);
     if (!s.ok()) return fail(JobFailure::Output, s);
   }
+  auto timed = [&](const char* stage, auto&& write) {
+    auto t0 = std::chrono::steady_clock::now();
+    Status s = write();
+    baked.report.timings_s.emplace_back(stage, seconds_since(t0));
+    return s;
+  };
+  if (job.write_vrml) {
+    files.vrml = stem + (job.vrml.gzip ? ".wrz" : ".wrl");
+    log("writing " + files.vrml);
+    Status s = timed("write_vrml", [&] {
+      return write_vrml_output(scene, baked, atlas_files, dir.path_for(files.vrml), job.vrml, &files.vrml_stats);
+    });
+    if (!s.ok()) return fail(JobFailure::Output, s);
+  }
+  if (job.write_gltf) {
+    files.gltf = stem + (job.gltf.separate ? ".gltf" : ".glb");
+    files.draco = job.gltf.draco;
+    log("writing " + files.gltf);
+    std::string bin = stem + ".bin";
+    Status s = timed("write_gltf", [&] {
+      return write_gltf_output(scene, baked, atlas_files, dir.path_for(files.gltf), job.gltf.separate ? dir.path_for(bin) : "",
+                               bin, job.gltf, &files.gltf_stats);
+    });
+    if (!s.ok()) return fail(JobFailure::Output, s);
+  }
+  if (job.baseline) {
+    files.baseline = stem + ".vertexcolor.glb";
+    log("writing " + files.baseline);
+    Status s = timed("write_baseline", [&] {
+      return write_vertex_color_baseline(scene, baked, dir.path_for(files.baseline), &files.baseline_stats);
+    });
+    if (!s.ok()) return fail(JobFailure::Output, s);
+  }
+  for (const std::string& n : dir.names())
+    files.bytes.emplace_back(n, std::filesystem::file_size(dir.tmp_path(n)));
   std::string report_name = stem + ".report.json";
   {
     std::ofstream f(dir.path_for(report_name), std::ios::binary);
@@ -112,9 +151,7 @@ ExportOutcome run_export(const ExportJob& job) {
   }
   Status c = dir.commit(scene.input_files);
   if (!c.ok()) return fail(JobFailure::Output, c);
-  out.written = files.atlases;
-  if (!files.legend.empty()) out.written.push_back(files.legend);
-  out.written.push_back(report_name);
+  out.written = dir.names();
   out.warnings = baked.report.warnings;
   return out;
 }

@@ -7,6 +7,9 @@
 
 #include "exporter/pipeline.h"
 #include "exporter/status.h"
+#include "formats/gltf_writer.h"
+#include "formats/image_io.h"
+#include "formats/vrml_writer.h"
 
 namespace lumitex {
 
@@ -15,6 +18,11 @@ struct ExportJob {
   ExportSettings settings;
   std::string false_color_table_path;
   int png_level = 6;
+  ImageWriteOptions image;         // atlas format (png_level overrides image.png)
+  bool write_vrml = true, write_gltf = true;  // --formats
+  VrmlWriteOptions vrml;
+  GltfWriteOptions gltf;
+  bool baseline = false;           // --baseline vertex-color
   std::function<void(const std::string& line)> log;  // progress lines; may be empty
 };
 

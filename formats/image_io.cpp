@@ -66,6 +66,38 @@ Status write_png_rgb(const std::string& path, int w, int h, const uint8_t* rgb, 
   return Status();
 }
 
+const char* image_extension(ImageFormat f) {
+  return f == ImageFormat::Png ? "png" : f == ImageFormat::Jpeg ? "jpg" : "webp";
+}
+const char* image_mime(ImageFormat f) {
+  return f == ImageFormat::Png ? "image/png" : f == ImageFormat::Jpeg ? "image/jpeg" : "image/webp";
+}
+
+Status write_image_rgb(const std::string& path, int w, int h, const uint8_t* rgb, const ImageWriteOptions& o) {
+  if (o.format == ImageFormat::Png) return write_png_rgb(path, w, h, rgb, o.png);
+  auto out = ImageOutput::create(image_extension(o.format));
+  if (!out) return Status::error(path + ": cannot create a " + image_extension(o.format) + " writer (" + OIIO::geterror() + ")");
+  ImageSpec spec(w, h, 3, TypeDesc::UINT8);
+  spec.attribute("Compression", std::string(o.format == ImageFormat::Jpeg ? "jpeg:" : "webp:") + std::to_string(o.quality));
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  if (!out->open(path, spec)) return Status::error(path + ": cannot open for writing: " + out->geterror());
+  if (!out->write_image(TypeDesc::UINT8, rgb)) return Status::error(path + ": write failed: " + out->geterror());
+  if (!out->close()) return Status::error(path + ": close failed: " + out->geterror());
+  return Status();
+}
+
+StatusOr<std::vector<uint8_t>> encode_png_rgb(int w, int h, const uint8_t* rgb) {
+  std::vector<unsigned char> bytes;
+  Filesystem::IOVecOutput vec(bytes);
+  auto out = ImageOutput::create("png");
+  if (!out || !out->set_ioproxy(&vec)) return Status::error("cannot create an in-memory PNG writer");
+  ImageSpec spec(w, h, 3, TypeDesc::UINT8);
+  spec.attribute("png:compressionLevel", 6);
+  if (!out->open("memory.png", spec) || !out->write_image(TypeDesc::UINT8, rgb) || !out->close())
+    return Status::error("PNG encode failed: " + out->geterror());
+  return std::vector<uint8_t>(bytes.begin(), bytes.end());
+}
+
 StatusOr<RgbImage> read_image_rgb8(const std::string& path) {
   auto in = ImageInput::open(path);
   if (!in) return Status::error(path + ": cannot open image (" + OIIO::geterror() + ")");

@@ -23,6 +23,20 @@ struct PngOptions {
   int filter = 8;  // PNG_FILTER_NONE; 0 lets libpng choose adaptively
 };
 
+// Atlas image formats: PNG (lossless), JPEG and WebP (lossy, `quality` 1..100).
+enum class ImageFormat { Png, Jpeg, Webp };
+const char* image_extension(ImageFormat f);  // "png", "jpg", "webp"
+const char* image_mime(ImageFormat f);
+struct ImageWriteOptions {
+  ImageFormat format = ImageFormat::Png;
+  PngOptions png;
+  int quality = 90;
+};
+Status write_image_rgb(const std::string& path, int width, int height, const uint8_t* rgb, const ImageWriteOptions& options);
+
+// Encodes 8-bit RGB as PNG bytes in memory.
+StatusOr<std::vector<uint8_t>> encode_png_rgb(int width, int height, const uint8_t* rgb);
+
 // Writes 8-bit RGB as PNG.
 Status write_png_rgb(const std::string& path, int width, int height, const uint8_t* rgb, const PngOptions& options);
 

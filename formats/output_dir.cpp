@@ -43,6 +43,8 @@ std::string OutputDir::path_for(const std::string& name) {
   return (fs::path(tmp_) / name).string();
 }
 
+std::string OutputDir::tmp_path(const std::string& name) const { return (fs::path(tmp_) / name).string(); }
+
 Status OutputDir::commit(const std::vector<std::string>& inputs) {
   std::error_code ec;
   for (const std::string& n : names_) {

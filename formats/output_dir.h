@@ -23,6 +23,9 @@ public:
   // one of `inputs` (then nothing moves).
   Status commit(const std::vector<std::string>& inputs);
   const std::string& dir() const { return dir_; }
+  // Where an output named `name` is until commit() (path_for() must have named it).
+  std::string tmp_path(const std::string& name) const;
+  const std::vector<std::string>& names() const { return names_; }
 
 private:
   OutputDir() = default;

@@ -31,7 +31,31 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
     atl.push_back({{"file", a < files.atlases.size() ? files.atlases[a] : ""}, {"size", r.atlas_sizes[a]},
                    {"utilisation", r.atlas_utilisation[a]}});
   j["atlases"] = {{"count", r.atlas_sizes.size()}, {"max_size", st.pack.atlas_size}, {"gutter_texels", st.pack.gutter},
-                  {"utilisation", r.utilisation}, {"png_compression_level", files.png_compression_level}, {"images", atl}};
+                  {"utilisation", r.utilisation}, {"image_format", files.image_format},
+                  {"png_compression_level", files.png_compression_level}, {"images", atl}};
+  ordered_json outputs = ordered_json::object();
+  if (!files.vrml.empty())
+    outputs["vrml"] = {{"file", files.vrml}, {"triangles", files.vrml_stats.triangles}, {"coordinates", files.vrml_stats.coordinates},
+                       {"texture_coordinates", files.vrml_stats.texture_coordinates},
+                       {"position_decimals", files.vrml_stats.position_decimals}, {"texcoord_decimals", files.vrml_stats.uv_decimals}};
+  if (!files.gltf.empty()) {
+    const GltfWriteStats& g = files.gltf_stats;
+    ordered_json gj = {{"file", files.gltf}, {"triangles", g.triangles}, {"vertices", g.vertices}, {"draco", files.draco}};
+    if (files.draco)
+      gj["quantization"] = {{"position_bits", g.position_bits}, {"texcoord_bits", g.uv_bits},
+                            {"position_tolerance_m", g.position_tolerance_m}, {"texcoord_tolerance_texels", g.uv_tolerance_texels},
+                            {"worst_position_error_m", g.worst_position_error_m},
+                            {"worst_texcoord_error_texels", g.worst_uv_error_texels},
+                            {"measured", "by decoding the written Draco data"}};
+    outputs["gltf"] = gj;
+  }
+  if (!files.baseline.empty())
+    outputs["vertex_color_baseline"] = {{"file", files.baseline}, {"triangles", files.baseline_stats.triangles},
+                                        {"vertices", files.baseline_stats.vertices}};
+  ordered_json bytes = ordered_json::object();
+  for (const auto& kv : files.bytes) bytes[kv.first] = kv.second;
+  outputs["bytes"] = bytes;
+  j["outputs"] = outputs;
   j["texels"] = {{"baked", r.texels_baked()}, {"centre_inside_triangle", r.texels_owned},
                  {"shifted_to_nearest_side", r.texels_edge}, {"claimed_twice", r.texels_overlapping},
                  {"clipped_share", r.clipped_share}};

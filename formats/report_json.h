@@ -3,6 +3,9 @@
 #include <string>
 
 #include "exporter/pipeline.h"
+#include "formats/baseline_writer.h"
+#include "formats/gltf_writer.h"
+#include "formats/vrml_writer.h"
 
 namespace lumitex {
 
@@ -10,6 +13,13 @@ struct ReportFiles {
   std::vector<std::string> atlases;  // file names, relative to the output folder
   std::string legend;                // false-colour legend, or empty
   int png_compression_level = 0;
+  std::string image_format = "png";
+  std::vector<std::pair<std::string, uint64_t>> bytes;  // every output but the report, with its size
+  std::string vrml, gltf, baseline;                     // file names, empty if not written
+  VrmlWriteStats vrml_stats;
+  GltfWriteStats gltf_stats;
+  bool draco = false;
+  BaselineStats baseline_stats;
 };
 
 // The whole report as a JSON document (pretty-printed, keys in a fixed order).

@@ -1,9 +1,32 @@
 #!/usr/bin/env bash
-# Sets up (installs what is missing, builds from scratch into build/) and runs
-# the whole test suite with ctest. Extra arguments go to ctest (e.g. -R Raster).
+# Sets up (installs what is missing, builds from scratch into build/), installs
+# the test-only tools, and runs the whole test suite with ctest. Extra arguments
+# go to ctest (e.g. -R Writers).
+#   test-only tools: view3dscene (Debian; its tovrmlx3d checks the VRML files),
+#   Node.js and the Khronos glTF-Validator (npm, into the ignored .npm-tools/).
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
 scripts/setup.sh --clean
+
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+missing=()
+command -v tovrmlx3d >/dev/null || missing+=(view3dscene)
+command -v node >/dev/null || missing+=(nodejs)
+command -v npm >/dev/null || missing+=(npm)
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "test: installing ${missing[*]}" >&2
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
+fi
+validator_version=2.0.0-dev.3.10
+if [ ! -f .npm-tools/node_modules/gltf-validator/package.json ] ||
+   ! grep -q "\"version\": \"$validator_version\"" .npm-tools/node_modules/gltf-validator/package.json; then
+  echo "test: installing gltf-validator $validator_version into .npm-tools/" >&2
+  npm install --prefix .npm-tools --no-audit --no-fund --no-save "gltf-validator@$validator_version" >&2
+fi
+
 jobs=$(nproc 2>/dev/null || echo 2)
 ctest --test-dir build --output-on-failure -j "$jobs" "$@"

@@ -100,3 +100,24 @@ TEST(Cli, ExitCodesAndNoPartialOutput) {
   test::RunResult cant = test::run_cli("export " + gin + " -o " + dir + "/afile/out --quiet");
   EXPECT_EQ(cant.exit_code, kExitOutput) << cant.err;
 }
+
+TEST(Cli, WriterOptionsAndTheirContradictions) {
+  StatusOr<CliOptions> r = parse({"export", "in.gltf", "-o", "out", "--formats", "gltf", "--gltf-separate", "--no-draco",
+                                  "--image-format", "webp", "--image-quality", "80", "--baseline", "vertex-color"});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_FALSE(r.value().write_vrml);
+  EXPECT_TRUE(r.value().write_gltf);
+  EXPECT_TRUE(r.value().gltf_separate);
+  EXPECT_FALSE(r.value().draco);
+  EXPECT_EQ(r.value().image_quality, 80);
+  EXPECT_TRUE(r.value().baseline);
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--formats", "obj"}, "--formats takes");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--formats", "gltf", "--gzip"}, "--gzip applies to VRML");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--formats", "vrml", "--no-draco"}, "apply to glTF");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--no-draco", "--draco-speed", "3"}, "contradicts --no-draco");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--image-format", "webp"}, "VRML97 browsers read PNG and JPEG");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--image-quality", "50"}, "PNG is lossless");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--image-format", "jpeg", "--png-level", "3"}, "--png-level applies");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--baseline", "vertex-color", "--false-color", "luminance"}, "--baseline");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--baseline", "textures"}, "--baseline takes");
+}

@@ -22,6 +22,15 @@ int main(int argc, char** argv) {
   job.settings = o.settings;
   job.false_color_table_path = o.false_color_table_path;
   job.png_level = o.png_level;
+  job.image.format = o.image_format == "jpeg" ? ImageFormat::Jpeg : o.image_format == "webp" ? ImageFormat::Webp : ImageFormat::Png;
+  if (o.image_quality > 0) job.image.quality = o.image_quality;
+  job.write_vrml = o.write_vrml;
+  job.write_gltf = o.write_gltf;
+  job.vrml.gzip = o.gzip;
+  job.gltf.separate = o.gltf_separate;
+  job.gltf.draco = o.draco;
+  job.gltf.draco_speed = o.draco_speed;
+  job.baseline = o.baseline;
   if (!o.quiet) job.log = [](const std::string& line) { std::cerr << "lumitex: " << line << "\n"; };
   ExportOutcome r = run_export(job);
   for (const std::string& w : r.warnings) std::cerr << "lumitex: warning: " << w << "\n";

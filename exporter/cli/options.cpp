@@ -72,8 +72,38 @@ const std::vector<Option>& options() {
          return Status(); }},
       {"--false-color-table", "FILE", "bands for --false-color, one 'LOWER_BOUND R G B' a line (default: ten logarithmic bands)",
        [](CliOptions& o, const std::string& v) { o.false_color_table_path = v; return Status(); }},
+      {"--formats", "LIST", "what to write besides atlases and report: vrml, gltf or vrml,gltf (default)",
+       [](CliOptions& o, const std::string& v) {
+         o.write_vrml = o.write_gltf = false;
+         std::stringstream ss(v);
+         std::string f;
+         while (std::getline(ss, f, ',')) {
+           if (f == "vrml") o.write_vrml = true;
+           else if (f == "gltf") o.write_gltf = true;
+           else return Status::error("--formats takes vrml, gltf or vrml,gltf, not '" + v + "'");
+         }
+         if (!o.write_vrml && !o.write_gltf) return Status::error("--formats names no format");
+         return Status(); }},
+      {"--gzip", nullptr, "VRML: write <stem>.wrz (gzip-compressed) instead of <stem>.wrl",
+       [](CliOptions& o, const std::string&) { o.gzip = true; return Status(); }},
+      {"--gltf-separate", nullptr, "glTF: write <stem>.gltf + <stem>.bin referencing the atlas files, instead of one .glb",
+       [](CliOptions& o, const std::string&) { o.gltf_separate = true; return Status(); }},
+      {"--no-draco", nullptr, "glTF: plain accessors instead of KHR_draco_mesh_compression",
+       [](CliOptions& o, const std::string&) { o.draco = false; return Status(); }},
+      {"--draco-speed", "N", "glTF: Draco's speed setting, 0 (smallest) .. 10 (fastest) (default 5)",
+       [](CliOptions& o, const std::string& v) { return integer("--draco-speed", v, 0, 10, &o.draco_speed); }},
+      {"--image-format", "F", "atlas images: png (default), jpeg or webp (webp: glTF only, with EXT_texture_webp)",
+       [](CliOptions& o, const std::string& v) {
+         if (v != "png" && v != "jpeg" && v != "webp") return Status::error("--image-format takes png, jpeg or webp, not '" + v + "'");
+         o.image_format = v; return Status(); }},
+      {"--image-quality", "Q", "jpeg/webp quality 1..100 (default 90)",
+       [](CliOptions& o, const std::string& v) { return integer("--image-quality", v, 1, 100, &o.image_quality); }},
       {"--png-level", "N", "zlib level of the atlas PNGs, 0..9 (default 6; rows unfiltered; see docs/BENCHMARKS.md)",
-       [](CliOptions& o, const std::string& v) { return integer("--png-level", v, 0, 9, &o.png_level); }},
+       [](CliOptions& o, const std::string& v) { o.png_level_given = true; return integer("--png-level", v, 0, 9, &o.png_level); }},
+      {"--baseline", "KIND", "also write the paper's Figure 1 approach to compare with: vertex-color (<stem>.vertexcolor.glb)",
+       [](CliOptions& o, const std::string& v) {
+         if (v != "vertex-color") return Status::error("--baseline takes vertex-color, not '" + v + "'");
+         o.baseline = true; return Status(); }},
       {"--chart-cone", "DEG", "a generated chart keeps its normals within this angle of its first triangle's, 1..89 (default 30)",
        [](CliOptions& o, const std::string& v) { return number("--chart-cone", v, 1, 89, &o.settings.charts.cone_degrees); }},
       {"--ignore-texcoord-1", nullptr, "build charts from the geometry even where TEXCOORD_1 exists",
@@ -95,8 +125,12 @@ std::string help_text() {
   o << "lumitex: bakes an illumination map into luminance texture atlases\n\n"
        "usage: lumitex export IN.gltf|IN.glb -o OUTDIR [options]\n\n"
        "Reads a glTF 2.0 scene whose vertices carry _ILLUMINANCE_FRONT (and optionally\n"
-       "_ILLUMINANCE_BACK) in lux, and writes OUTDIR/<stem>_atlas_NN.png and\n"
-       "OUTDIR/<stem>.report.json (plus <stem>_legend.png with --false-color).\n\noptions:\n";
+       "_ILLUMINANCE_BACK) in lux, and writes into OUTDIR:\n"
+       "  <stem>_atlas_NN.png    the luminance atlases, shared by both scene files\n"
+       "  <stem>.wrl             VRML97 (.wrz with --gzip)\n"
+       "  <stem>.glb             glTF 2.0, unlit, Draco-compressed (.gltf + .bin with --gltf-separate)\n"
+       "  <stem>.report.json     what was done and measured\n"
+       "  <stem>_legend.png      with --false-color; <stem>.vertexcolor.glb with --baseline\n\noptions:\n";
   for (const Option& op : options()) {
     std::string head = std::string("  ") + op.name + (op.arg ? std::string(" ") + op.arg : "");
     o << head;
@@ -157,6 +191,15 @@ StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
   if (t.exposure > 0 && t.key > 0) return Status::error("--exposure and --key both set the exposure; give one");
   if (t.key > 0 && t.op == ToneOperator::Ward) return Status::error("--key does not apply to --tonemap ward (it is photometric)");
   if (t.display_max_nits != 100.0 && t.op != ToneOperator::Ward) return Status::error("--display-max-nits applies to --tonemap ward only");
+  if (o.gzip && !o.write_vrml) return Status::error("--gzip applies to VRML output, which --formats leaves out");
+  if ((o.gltf_separate || !o.draco || o.draco_speed != 5) && !o.write_gltf)
+    return Status::error("--gltf-separate, --no-draco and --draco-speed apply to glTF output, which --formats leaves out");
+  if (!o.draco && o.draco_speed != 5) return Status::error("--draco-speed contradicts --no-draco");
+  if (o.image_format == "webp" && o.write_vrml)
+    return Status::error("--image-format webp: VRML97 browsers read PNG and JPEG only; use --formats gltf for WebP");
+  if (o.image_quality > 0 && o.image_format == "png") return Status::error("--image-quality applies to --image-format jpeg or webp (PNG is lossless)");
+  if (o.png_level_given && o.image_format != "png") return Status::error("--png-level applies to --image-format png only");
+  if (o.baseline && fc) return Status::error("--baseline vertex-color compares tone mapping; it takes no --false-color");
   if (o.settings.density.min_texels_per_metre > o.settings.density.max_texels_per_metre)
     return Status::error("--texels-per-metre is above --max-texels-per-metre");
   if (o.settings.pack.atlas_size <= 2 * o.settings.pack.gutter + 1) return Status::error("--gutter leaves no room in --atlas-size");

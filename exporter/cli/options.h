@@ -15,6 +15,13 @@ struct CliOptions {
   ExportSettings settings;
   std::string false_color_table_path;
   int png_level = 6;
+  bool png_level_given = false;
+  bool write_vrml = true, write_gltf = true;  // --formats
+  bool gzip = false, gltf_separate = false, draco = true;
+  int draco_speed = 5;
+  std::string image_format = "png";
+  int image_quality = -1;                      // -1: not given (90)
+  bool baseline = false;
   bool quiet = false;
   bool help = false, version = false;
 };

@@ -1,0 +1,164 @@
+#include "formats/gltf_writer.h"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+
+#include <glm/gtc/quaternion.hpp>
+
+#include "formats/draco_codec.h"
+#include "formats/glb_builder.h"
+
+namespace lumitex {
+
+using nlohmann::ordered_json;
+
+namespace {
+
+StatusOr<std::vector<uint8_t>> file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return Status::error(path + ": cannot be read back");
+  return std::vector<uint8_t>((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,
+                         const std::string& path, const std::string& bin_path, const std::string& bin_name,
+                         const GltfWriteOptions& opt, GltfWriteStats* stats) {
+  GltfBuilder g;
+  const OutputFrame frame = output_frame(baked);
+  const double pos_tol = position_tolerance_m(frame), uv_tol = uv_tolerance(baked);
+  int max_atlas = 1;
+  for (int s : baked.atlas_sizes) max_atlas = std::max(max_atlas, s);
+  GltfWriteStats st;
+  st.position_tolerance_m = pos_tol;
+  st.uv_tolerance_texels = uv_tol * max_atlas;
+
+  // Textures: one image, texture and unlit material per atlas.
+  g.use_extension("KHR_materials_unlit", false);
+  int sampler = g.add("samplers", {{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}});
+  bool webp = false;
+  for (size_t a = 0; a < atlases.size(); ++a) {
+    ordered_json image;
+    if (opt.separate) {
+      image["uri"] = atlases[a].name;
+    } else {
+      StatusOr<std::vector<uint8_t>> bytes = file_bytes(atlases[a].path);
+      if (!bytes.ok()) return bytes.status();
+      image["bufferView"] = g.add_view(bytes.value().data(), bytes.value().size());
+      image["mimeType"] = atlases[a].mime;
+    }
+    image["name"] = atlases[a].name;
+    int img = g.add("images", image);
+    ordered_json tex = {{"sampler", sampler}};
+    if (atlases[a].mime == "image/webp") {
+      tex["extensions"] = {{"EXT_texture_webp", {{"source", img}}}};
+      webp = true;
+    } else {
+      tex["source"] = img;
+    }
+    int t = g.add("textures", tex);
+    g.add("materials", {{"name", "atlas_" + std::to_string(a)},
+                        {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", t}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}},
+                        {"extensions", {{"KHR_materials_unlit", ordered_json::object()}}}});
+  }
+  if (webp) g.use_extension("EXT_texture_webp", true);
+
+  // Quantisation from the largest ranges any primitive has.
+  double pos_range = 0, uv_range = 0;
+  for (const OutputPrimitive& p : baked.primitives) {
+    glm::dvec3 lo(1e300), hi(-1e300);
+    glm::dvec2 ulo(1e300), uhi(-1e300);
+    for (size_t i = 0; i < p.positions_m.size(); ++i) {
+      lo = glm::min(lo, p.positions_m[i]); hi = glm::max(hi, p.positions_m[i]);
+      ulo = glm::min(ulo, glm::dvec2(p.uv[i])); uhi = glm::max(uhi, glm::dvec2(p.uv[i]));
+    }
+    pos_range = std::max({pos_range, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+    uv_range = std::max({uv_range, uhi.x - ulo.x, uhi.y - ulo.y});
+  }
+  DracoSettings ds;
+  ds.position_bits = quantization_bits(pos_range, pos_tol);
+  ds.uv_bits = quantization_bits(uv_range, uv_tol);
+  ds.speed = opt.draco_speed;
+  if (opt.draco) {
+    g.use_extension("KHR_draco_mesh_compression", true);
+    st.position_bits = ds.position_bits;
+    st.uv_bits = ds.uv_bits;
+  }
+
+  // Meshes: one per source node, one primitive per (atlas, side).
+  std::map<int, ordered_json> prims_by_node;
+  for (const OutputPrimitive& p : baked.primitives) {
+    TexturedMesh m;
+    m.positions.reserve(p.positions_m.size());
+    for (const glm::dvec3& q : p.positions_m) m.positions.emplace_back(q - frame.origin);
+    m.uv = p.uv;
+    m.indices = p.indices;
+    ordered_json prim;
+    if (opt.draco) {
+      StatusOr<DracoEncoded> enc = draco_encode(m, ds);
+      if (!enc.ok()) return Status::error(path + ": " + enc.status().message());
+      const DracoEncoded& e = enc.value();
+      DecodeError err = compare_meshes(m, e.decoded, pos_tol);
+      if (!err.matched) return Status::error(path + ": Draco changed the mesh's triangles (decoding did not match)");
+      st.worst_position_error_m = std::max(st.worst_position_error_m, err.position);
+      st.worst_uv_error_texels = std::max(st.worst_uv_error_texels, err.uv * baked.atlas_sizes[p.atlas]);
+      int view = g.add_view(e.bytes.data(), e.bytes.size());
+      int pa = g.add_empty_accessor(5126, "VEC3", e.decoded.positions.size());
+      std::vector<float> lo(3, 1e30f), hi(3, -1e30f);
+      for (const glm::vec3& q : e.decoded.positions)
+        for (int k = 0; k < 3; ++k) { lo[k] = std::min(lo[k], q[k]); hi[k] = std::max(hi[k], q[k]); }
+      g.json()["accessors"][pa]["min"] = lo;
+      g.json()["accessors"][pa]["max"] = hi;
+      int ta = g.add_empty_accessor(5126, "VEC2", e.decoded.uv.size());
+      int ia = g.add_empty_accessor(5125, "SCALAR", e.decoded.indices.size());
+      prim = {{"attributes", {{"POSITION", pa}, {"TEXCOORD_0", ta}}}, {"indices", ia}, {"material", p.atlas}, {"mode", 4},
+              {"extensions", {{"KHR_draco_mesh_compression", {{"bufferView", view},
+                {"attributes", {{"POSITION", e.position_id}, {"TEXCOORD_0", e.uv_id}}}}}}}};
+    } else {
+      std::vector<float> pos, uv;
+      for (const glm::vec3& q : m.positions) pos.insert(pos.end(), {q.x, q.y, q.z});
+      for (const glm::vec2& q : m.uv) uv.insert(uv.end(), {q.x, q.y});
+      int pa = g.add_floats(pos, 3, true), ta = g.add_floats(uv, 2, false), ia = g.add_indices(m.indices);
+      prim = {{"attributes", {{"POSITION", pa}, {"TEXCOORD_0", ta}}}, {"indices", ia}, {"material", p.atlas}, {"mode", 4}};
+    }
+    st.triangles += p.indices.size() / 3;
+    st.vertices += p.positions_m.size();
+    prims_by_node[p.node].push_back(prim);
+  }
+  ordered_json roots = ordered_json::array();
+  for (auto& kv : prims_by_node) {
+    int mesh = g.add("meshes", {{"name", scene.nodes[kv.first].name}, {"primitives", kv.second}});
+    roots.push_back(g.add("nodes", {{"name", scene.nodes[kv.first].name}, {"mesh", mesh},
+                                    {"translation", {frame.origin.x, frame.origin.y, frame.origin.z}}}));
+  }
+  for (const Camera& c : scene.cameras) {
+    ordered_json cam = {{"name", c.name}};
+    if (c.perspective) {
+      ordered_json p = {{"yfov", c.yfov_rad}, {"znear", c.znear > 0 ? c.znear : 0.01}};
+      if (c.aspect > 0) p["aspectRatio"] = c.aspect;
+      if (c.zfar > p["znear"].get<double>()) p["zfar"] = c.zfar;
+      cam["type"] = "perspective";
+      cam["perspective"] = p;
+    } else {
+      cam["type"] = "orthographic";
+      cam["orthographic"] = {{"xmag", c.xmag}, {"ymag", c.ymag}, {"znear", std::max(0.0, c.znear)},
+                             {"zfar", c.zfar > c.znear ? c.zfar : c.znear + 1000.0}};
+    }
+    int ci = g.add("cameras", cam);
+    glm::dvec3 t;
+    glm::dquat r;
+    camera_pose(c, &t, &r);
+    roots.push_back(g.add("nodes", {{"name", c.name}, {"camera", ci}, {"translation", {t.x, t.y, t.z}},
+                                    {"rotation", {r.x, r.y, r.z, r.w}}}));
+  }
+  g.json()["scene"] = 0;
+  g.json()["scenes"] = ordered_json::array({{{"name", "lumitex"}, {"nodes", roots}}});
+  g.json()["asset"]["extras"] = {{"lumitex", {{"input", scene.source}, {"tone_mapping", to_string(baked.mapping.tone.op)},
+                                              {"false_color", to_string(baked.false_color)}, {"units", "metres"}}}};
+  if (stats) *stats = st;
+  return opt.separate ? g.write_gltf(path, bin_path, bin_name) : g.write_glb(path);
+}
+
+}  // namespace lumitex

@@ -1,0 +1,32 @@
+// glTF 2.0 output: unlit materials whose base colour is an atlas, meshes
+// compressed with KHR_draco_mesh_compression (or plain), node names and cameras.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "exporter/pipeline.h"
+#include "exporter/status.h"
+#include "formats/writer_common.h"
+
+namespace lumitex {
+
+struct GltfWriteOptions {
+  bool draco = true;      // --no-draco writes plain accessors
+  int draco_speed = 5;    // --draco-speed 0 (smallest) .. 10 (fastest)
+  bool separate = false;  // --gltf-separate: .gltf + .bin + image files instead of one .glb
+};
+
+struct GltfWriteStats {
+  size_t triangles = 0, vertices = 0;
+  int position_bits = 0, uv_bits = 0;            // Draco quantisation (0: not compressed)
+  double position_tolerance_m = 0, uv_tolerance_texels = 0;
+  double worst_position_error_m = 0;             // measured by decoding what was written
+  double worst_uv_error_texels = 0;
+};
+
+// Writes `path` (.glb, or .gltf with `bin_name` written to `bin_path`).
+Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,
+                         const std::string& path, const std::string& bin_path, const std::string& bin_name,
+                         const GltfWriteOptions& options, GltfWriteStats* stats);
+
+}  // namespace lumitex

@@ -1,0 +1,158 @@
+#include "formats/vrml_writer.h"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <glm/gtc/quaternion.hpp>
+#include <zlib.h>
+
+namespace lumitex {
+
+namespace {
+
+std::string quoted(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+
+int decimals_for(double quantum) { return std::clamp(int(std::ceil(-std::log10(quantum))), 0, 12); }
+
+}  // namespace
+
+std::string vrml_text(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,
+                      VrmlWriteStats* stats) {
+  const OutputFrame frame = output_frame(baked);
+  VrmlWriteStats st;
+  // Decimal places from the tolerances: positions to extent / 2^17, texture
+  // coordinates to 1/8 texel of the largest atlas; a further digit keeps the
+  // rounding itself well inside them.
+  st.position_decimals = decimals_for(position_tolerance_m(frame)) + 1;
+  st.uv_decimals = decimals_for(uv_tolerance(baked)) + 1;
+  std::ostringstream o;
+  const ToneMapper& t = baked.mapping.tone;
+  o << "#VRML V2.0 utf8\n# written by lumitex 0.1.0\n\n";
+  o << "WorldInfo {\n  title " << quoted(scene.source) << "\n  info [\n";
+  o << "    " << quoted("generator: lumitex 0.1.0") << "\n";
+  o << "    " << quoted("input: " + scene.source) << "\n";
+  std::ostringstream tm;
+  if (baked.mapping.false_color) {
+    tm << "false colour of " << to_string(baked.false_color) << " (" << (baked.false_color == FalseColorQuantity::Illuminance ? "lux" : "nits")
+       << "), " << baked.mapping.table.lower.size() << " bands";
+  } else {
+    tm << "tone mapping: " << to_string(t.op) << ", log-average " << t.log_average_nits << " nits";
+    if (t.op == ToneOperator::Reinhard) tm << ", key " << t.key << ", white " << t.white_nits << " nits";
+    if (t.op == ToneOperator::Ward) tm << ", display " << t.display_max_nits << " nits, scale factor " << t.ward_sf;
+    if (t.op == ToneOperator::Linear || t.op == ToneOperator::Aces) tm << ", exposure " << t.scale << " per nit";
+  }
+  o << "    " << quoted(tm.str()) << "\n";
+  o << "    " << quoted("textures hold display values (sRGB); no lighting: show them as they are") << "\n";
+  o << "    " << quoted("units: metres") << "\n  ]\n}\n\n";
+  o << "NavigationInfo { headlight FALSE type [ \"EXAMINE\" \"ANY\" ] }\n\n";
+
+  // Viewpoints: the scene's cameras, or one that frames the scene.
+  bool any_view = false;
+  for (const Camera& c : scene.cameras) {
+    if (!c.perspective) continue;
+    glm::dvec3 p;
+    glm::dquat r;
+    camera_pose(c, &p, &r);
+    double angle = 2.0 * std::acos(std::clamp(r.w, -1.0, 1.0));
+    glm::dvec3 axis(r.x, r.y, r.z);
+    double len = glm::length(axis);
+    axis = len > 1e-12 ? axis / len : glm::dvec3(0, 0, 1);
+    if (len <= 1e-12) angle = 0;
+    // VRML's fieldOfView is the smaller of the two angles: glTF's yfov when the
+    // view is wider than high.
+    double fov = c.yfov_rad;
+    if (c.aspect > 0 && c.aspect < 1) fov = 2.0 * std::atan(std::tan(c.yfov_rad / 2) * c.aspect);
+    o << "Viewpoint {\n  description " << quoted(c.name) << "\n  position " << format_fixed(p.x, 6) << " "
+      << format_fixed(p.y, 6) << " " << format_fixed(p.z, 6) << "\n  orientation " << format_fixed(axis.x, 6) << " "
+      << format_fixed(axis.y, 6) << " " << format_fixed(axis.z, 6) << " " << format_fixed(angle, 6)
+      << "\n  fieldOfView " << format_fixed(fov, 6) << "\n}\n\n";
+    any_view = true;
+  }
+  if (!any_view) {
+    double fov = 0.785398;
+    double dist = 0.5 * frame.extent_m * 1.2 / std::tan(fov / 2) + 0.5 * frame.extent_m;
+    glm::dvec3 p = frame.origin + glm::dvec3(0, 0, dist);
+    o << "Viewpoint {\n  description \"overview\"\n  position " << format_fixed(p.x, 6) << " " << format_fixed(p.y, 6) << " "
+      << format_fixed(p.z, 6) << "\n  fieldOfView " << format_fixed(fov, 6) << "\n}\n\n";
+  }
+
+  // Geometry relative to the frame's origin, one Shape per (atlas, side).
+  const int pd = st.position_decimals, ud = st.uv_decimals;
+  o << "Transform {\n  translation " << format_fixed(frame.origin.x, pd) << " " << format_fixed(frame.origin.y, pd) << " "
+    << format_fixed(frame.origin.z, pd) << "\n  children [\n";
+  std::map<std::pair<int, int>, std::vector<const OutputPrimitive*>> groups;
+  for (const OutputPrimitive& p : baked.primitives) groups[{p.atlas, p.side}].push_back(&p);
+  for (const auto& kv : groups) {
+    const int atlas = kv.first.first, side = kv.first.second;
+    // Positions shared across charts (seams) are written once; texture
+    // coordinates per output vertex.
+    std::map<std::tuple<std::string, std::string, std::string>, int> coord_ids;
+    std::vector<std::string> coords, texcoords;
+    std::vector<int> coord_index, tex_index;
+    for (const OutputPrimitive* p : kv.second) {
+      std::vector<int> cid(p->positions_m.size()), tid(p->positions_m.size());
+      for (size_t v = 0; v < p->positions_m.size(); ++v) {
+        glm::dvec3 q = p->positions_m[v] - frame.origin;
+        auto key = std::make_tuple(format_fixed(q.x, pd), format_fixed(q.y, pd), format_fixed(q.z, pd));
+        auto ins = coord_ids.emplace(key, int(coords.size()));
+        if (ins.second) coords.push_back(std::get<0>(key) + " " + std::get<1>(key) + " " + std::get<2>(key));
+        cid[v] = ins.first->second;
+        tid[v] = int(texcoords.size());
+        // VRML's t runs up from the image's bottom: t = 1 - v.
+        texcoords.push_back(format_fixed(p->uv[v].x, ud) + " " + format_fixed(1.0 - double(p->uv[v].y), ud));
+      }
+      for (uint32_t i : p->indices) { coord_index.push_back(cid[i]); tex_index.push_back(tid[i]); }
+      st.triangles += p->indices.size() / 3;
+    }
+    st.coordinates += coords.size();
+    st.texture_coordinates += texcoords.size();
+    o << "    # atlas " << atlas << ", " << (side ? "back" : "front") << " sides\n";
+    o << "    Shape {\n      appearance Appearance {\n        texture ImageTexture { url " << quoted(atlases[atlas].name)
+      << " repeatS FALSE repeatT FALSE }\n      }\n";
+    o << "      geometry IndexedFaceSet {\n        solid TRUE\n        ccw TRUE\n";
+    o << "        coord Coordinate { point [\n";
+    for (const std::string& c : coords) o << "          " << c << ",\n";
+    o << "        ] }\n        texCoord TextureCoordinate { point [\n";
+    for (const std::string& c : texcoords) o << "          " << c << ",\n";
+    o << "        ] }\n        coordIndex [\n";
+    for (size_t i = 0; i < coord_index.size(); i += 3)
+      o << "          " << coord_index[i] << " " << coord_index[i + 1] << " " << coord_index[i + 2] << " -1,\n";
+    o << "        ]\n        texCoordIndex [\n";
+    for (size_t i = 0; i < tex_index.size(); i += 3)
+      o << "          " << tex_index[i] << " " << tex_index[i + 1] << " " << tex_index[i + 2] << " -1,\n";
+    o << "        ]\n      }\n    }\n";
+  }
+  o << "  ]\n}\n";
+  if (stats) *stats = st;
+  return o.str();
+}
+
+Status write_vrml_output(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,
+                         const std::string& path, const VrmlWriteOptions& opt, VrmlWriteStats* stats) {
+  std::string text = vrml_text(scene, baked, atlases, stats);
+  if (!opt.gzip) {
+    std::ofstream f(path, std::ios::binary);
+    f << text;
+    if (!f) return Status::error(path + ": cannot write");
+    return Status();
+  }
+  // gzip with zlib's gz* functions: their header carries no time stamp, so the
+  // bytes do not change between runs.
+  gzFile gz = gzopen(path.c_str(), "wb9");
+  if (!gz) return Status::error(path + ": cannot write");
+  int n = gzwrite(gz, text.data(), unsigned(text.size()));
+  int closed = gzclose(gz);
+  if (n != int(text.size()) || closed != Z_OK) return Status::error(path + ": gzip write failed");
+  return Status();
+}
+
+}  // namespace lumitex

@@ -1,0 +1,270 @@
+// The two writers from one baked scene: the VRML file parses back to the baked
+// geometry and texture coordinates; every Draco primitive decodes to the engine's
+// result within the quantisation tolerance; tinygltf loads the .glb; both files
+// use the same atlas images; --gzip is the plain file compressed; the Khronos
+// validator and view3dscene's tovrmlx3d accept what is written.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <zlib.h>
+
+#include "formats/draco_codec.h"
+#include "formats/gltf_reader.h"
+#include "formats/image_io.h"
+#include "formats/tinygltf.h"
+#include "formats/writer_common.h"
+#include "tests/test_util.h"
+#include "tests/vrml_subset_reader.h"
+
+using namespace lumitex;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string slurp(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+struct Glb {
+  json j;
+  std::string bin;
+};
+Glb parse_glb(const std::string& bytes) {
+  Glb g;
+  uint32_t jlen;
+  std::memcpy(&jlen, bytes.data() + 12, 4);
+  g.j = json::parse(bytes.substr(20, jlen));
+  if (bytes.size() > 20 + jlen + 8) {
+    uint32_t blen;
+    std::memcpy(&blen, bytes.data() + 20 + jlen, 4);
+    g.bin = bytes.substr(20 + jlen + 8, blen);
+  }
+  return g;
+}
+
+// Exports an example with the CLI into a fresh folder; returns the folder.
+std::string export_example(const std::string& ex, const std::string& extra, const std::string& tag) {
+  std::string out = test::temp_dir("w_" + ex + "_" + tag);
+  test::RunResult r = test::run_cli("export " + test::source_path("examples/" + ex + "/scene.gltf") + " -o " + out + " --quiet " + extra);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return out;
+}
+
+BakedScene bake_example(const std::string& ex, Scene* scene) {
+  StatusOr<Scene> s = read_gltf(test::source_path("examples/" + ex + "/scene.gltf"));
+  EXPECT_TRUE(s.ok());
+  *scene = s.take();
+  StatusOr<BakedScene> b = bake_scene(*scene, ExportSettings(), nullptr);
+  EXPECT_TRUE(b.ok());
+  return b.take();
+}
+
+}  // namespace
+
+TEST(Writers, VrmlParsesBackToTheBakedResult) {
+  for (const char* ex : {"spot_room", "lit_panel"}) {
+    Scene scene;
+    BakedScene baked = bake_example(ex, &scene);
+    std::string out = export_example(ex, "", "vrml");
+    test::VrmlFile f = test::parse_vrml_subset(slurp(out + "/scene.wrl"));
+    ASSERT_TRUE(f.error.empty()) << f.error;
+    OutputFrame frame = output_frame(baked);
+    EXPECT_EQ(f.header, "#VRML V2.0 utf8");
+    EXPECT_FALSE(f.headlight);
+    EXPECT_FALSE(f.has_material);
+    EXPECT_FALSE(f.has_color);
+    EXPECT_FALSE(f.has_normal);
+    EXPECT_EQ(f.viewpoints, 1);  // the scene's camera
+    // Expected: the baked primitives grouped by (atlas, side), in that order.
+    std::map<std::pair<int, int>, std::vector<const OutputPrimitive*>> groups;
+    for (const OutputPrimitive& p : baked.primitives) groups[{p.atlas, p.side}].push_back(&p);
+    ASSERT_EQ(f.shapes.size(), groups.size()) << ex;
+    // Rounded to the decimals the report states, which must keep within the
+    // writers' tolerances (extent / 2^17 and 1/8 texel).
+    json rep = json::parse(slurp(out + "/scene.report.json"));
+    int pd = rep["outputs"]["vrml"]["position_decimals"], ud = rep["outputs"]["vrml"]["texcoord_decimals"];
+    double pos_tol = 0.5 * std::pow(10.0, -pd) * std::sqrt(3.0) + 1e-12, uv_tol = 0.5 * std::pow(10.0, -ud) + 1e-7;
+    EXPECT_LE(pos_tol, position_tolerance_m(frame));
+    EXPECT_LE(uv_tol, uv_tolerance(baked));
+    size_t s = 0;
+    for (const auto& kv : groups) {
+      const test::VrmlShape& sh = f.shapes[s++];
+      EXPECT_EQ(sh.url, "scene_atlas_0" + std::to_string(kv.first.first) + ".png");
+      EXPECT_TRUE(sh.solid);
+      EXPECT_TRUE(sh.ccw);
+      EXPECT_FALSE(sh.repeat_s);
+      EXPECT_FALSE(sh.repeat_t);
+      ASSERT_EQ(sh.coord_index.size(), sh.tex_index.size());
+      size_t k = 0;
+      for (const OutputPrimitive* p : kv.second)
+        for (size_t t = 0; t < p->indices.size(); t += 3, k += 4) {
+          ASSERT_LT(k + 3, sh.coord_index.size());
+          ASSERT_EQ(sh.coord_index[k + 3], -1);
+          for (int c = 0; c < 3; ++c) {
+            uint32_t v = p->indices[t + c];
+            glm::dvec3 got = sh.coords.at(sh.coord_index[k + c]) + f.translation;
+            glm::dvec2 uv = sh.texcoords.at(sh.tex_index[k + c]);
+            ASSERT_LE(glm::length(got - p->positions_m[v]), pos_tol) << ex;
+            // VRML's t axis starts at the image's bottom.
+            ASSERT_NEAR(uv.x, p->uv[v].x, uv_tol);
+            ASSERT_NEAR(uv.y, 1.0 - p->uv[v].y, uv_tol);
+          }
+        }
+      EXPECT_EQ(k, sh.coord_index.size());
+    }
+  }
+}
+
+TEST(Writers, DracoPrimitivesDecodeToTheEngineResult) {
+  for (const char* ex : {"spot_room", "lit_panel"}) {
+    Scene scene;
+    BakedScene baked = bake_example(ex, &scene);
+    std::string out = export_example(ex, "", "draco");
+    Glb g = parse_glb(slurp(out + "/scene.glb"));
+    ASSERT_TRUE(std::find(g.j["extensionsRequired"].begin(), g.j["extensionsRequired"].end(), "KHR_draco_mesh_compression") !=
+                g.j["extensionsRequired"].end());
+    OutputFrame frame = output_frame(baked);
+    double pos_tol = position_tolerance_m(frame);
+    // glTF meshes follow the baked primitives by node, then (atlas, side).
+    std::map<int, std::vector<const OutputPrimitive*>> by_node;
+    for (const OutputPrimitive& p : baked.primitives) by_node[p.node].push_back(&p);
+    size_t mesh = 0, checked = 0;
+    for (const auto& kv : by_node) {
+      const json& m = g.j["meshes"][mesh++];
+      EXPECT_EQ(m["name"], scene.nodes[kv.first].name);
+      ASSERT_EQ(m["primitives"].size(), kv.second.size());
+      for (size_t i = 0; i < kv.second.size(); ++i) {
+        const OutputPrimitive& p = *kv.second[i];
+        const json& ext = m["primitives"][i]["extensions"]["KHR_draco_mesh_compression"];
+        const json& view = g.j["bufferViews"][ext["bufferView"].get<int>()];
+        StatusOr<TexturedMesh> dec = draco_decode(reinterpret_cast<const uint8_t*>(g.bin.data()) + view["byteOffset"].get<size_t>(),
+                                                  view["byteLength"], ext["attributes"]["POSITION"], ext["attributes"]["TEXCOORD_0"]);
+        ASSERT_TRUE(dec.ok()) << dec.status().message();
+        TexturedMesh want;
+        for (const glm::dvec3& q : p.positions_m) want.positions.emplace_back(q - frame.origin);
+        want.uv = p.uv;
+        want.indices = p.indices;
+        DecodeError e = compare_meshes(want, dec.value(), pos_tol);
+        ASSERT_TRUE(e.matched);
+        EXPECT_LE(e.position, pos_tol) << ex;
+        EXPECT_LE(e.uv * baked.atlas_sizes[p.atlas], 0.125) << ex << ": within 1/8 texel";
+        ++checked;
+      }
+    }
+    EXPECT_EQ(checked, baked.primitives.size());
+    // The report's figure is the one measured here.
+    json rep = json::parse(slurp(out + "/scene.report.json"));
+    EXPECT_LE(rep["outputs"]["gltf"]["quantization"]["worst_texcoord_error_texels"].get<double>(), 0.125);
+  }
+}
+
+TEST(Writers, TinygltfLoadsTheGlbBack) {
+  std::string out = export_example("spot_room", "", "tinygltf");
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader([](tinygltf::Image* img, const int, std::string*, std::string*, int, int, const unsigned char* b, int n, void*) {
+    img->image.assign(b, b + n);
+    return true;
+  }, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, out + "/scene.glb")) << err;
+  ASSERT_FALSE(model.meshes.empty());
+  // Draco decoded by tinygltf: the accessors now have data.
+  const tinygltf::Primitive& p = model.meshes[0].primitives[0];
+  const tinygltf::Accessor& pos = model.accessors[p.attributes.at("POSITION")];
+  EXPECT_GE(pos.bufferView, 0);
+  EXPECT_GT(pos.count, 0u);
+  EXPECT_EQ(model.materials[0].extensions.count("KHR_materials_unlit"), 1u);
+  EXPECT_EQ(model.cameras.size(), 1u);
+  // The embedded image is the atlas file, byte for byte.
+  EXPECT_EQ(std::string(model.images[0].image.begin(), model.images[0].image.end()), slurp(out + "/scene_atlas_00.png"));
+}
+
+TEST(Writers, BothFilesReferenceTheSameAtlases) {
+  std::string out = export_example("lit_panel", "--gltf-separate", "separate");
+  json g = json::parse(slurp(out + "/scene.gltf"));
+  test::VrmlFile v = test::parse_vrml_subset(slurp(out + "/scene.wrl"));
+  std::set<std::string> gl, vr;
+  for (const json& im : g["images"]) gl.insert(im["uri"].get<std::string>());
+  for (const auto& s : v.shapes) vr.insert(s.url);
+  EXPECT_EQ(gl, vr);
+  for (const std::string& f : gl) EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  EXPECT_TRUE(fs::exists(out + "/scene.bin"));
+}
+
+TEST(Writers, GzipIsThePlainFileCompressed) {
+  std::string plain = export_example("lit_panel", "", "plain");
+  std::string gz = export_example("lit_panel", "--gzip", "gzip");
+  ASSERT_TRUE(fs::exists(gz + "/scene.wrz"));
+  EXPECT_FALSE(fs::exists(gz + "/scene.wrl"));
+  gzFile f = gzopen((gz + "/scene.wrz").c_str(), "rb");
+  ASSERT_TRUE(f);
+  std::string text;
+  char buf[65536];
+  int n;
+  while ((n = gzread(f, buf, sizeof buf)) > 0) text.append(buf, n);
+  gzclose(f);
+  EXPECT_EQ(text, slurp(plain + "/scene.wrl"));
+}
+
+TEST(Writers, KhronosValidatorAcceptsEveryGltfOutput) {
+  std::string files;
+  for (const char* ex : {"spot_room", "lit_panel"}) {
+    std::string a = export_example(ex, "--baseline vertex-color", "val_glb");
+    std::string b = export_example(ex, "--gltf-separate --no-draco --formats gltf", "val_sep");
+    files += " " + a + "/scene.glb " + a + "/scene.vertexcolor.glb " + b + "/scene.gltf";
+  }
+  std::string log = test::temp_dir("validator") + "/out.txt";
+  std::string cmd = "LUMITEX_NPM_TOOLS=" + test::source_path(".npm-tools") + " node " + test::source_path("tests/gltf_validate.js") + files + " > " + log + " 2>&1";
+  int rc = std::system(cmd.c_str());
+  std::string out = slurp(log);
+  EXPECT_EQ(rc, 0) << "glTF-Validator (installed by scripts/test.sh into .npm-tools/) reported:\n" << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 6) << out;  // one line per file: all ran
+}
+
+TEST(Writers, Tovrmlx3dReadsTheVrmlWithoutWarnings) {
+  for (const char* ex : {"spot_room", "lit_panel"}) {
+    std::string out = export_example(ex, "", "tovrmlx3d");
+    std::string err = out + "/tovrmlx3d.err";
+    std::string cmd = "tovrmlx3d " + out + "/scene.wrl --encoding classic > /dev/null 2> " + err;
+    int rc = std::system(cmd.c_str());
+    EXPECT_EQ(rc, 0) << "tovrmlx3d (Debian package view3dscene, installed by scripts/test.sh)";
+    std::string text = slurp(err);
+    EXPECT_EQ(text.find("Warning"), std::string::npos) << text;
+    fs::remove(err);
+  }
+}
+
+TEST(Writers, JpegAndWebpAtlases) {
+  std::string j = export_example("spot_room", "--image-format jpeg --image-quality 85", "jpeg");
+  ASSERT_TRUE(fs::exists(j + "/scene_atlas_00.jpg"));
+  test::VrmlFile v = test::parse_vrml_subset(slurp(j + "/scene.wrl"));
+  ASSERT_FALSE(v.shapes.empty());
+  EXPECT_EQ(v.shapes[0].url, "scene_atlas_00.jpg");
+  Glb g = parse_glb(slurp(j + "/scene.glb"));
+  EXPECT_EQ(g.j["images"][0]["mimeType"], "image/jpeg");
+  std::string w = export_example("spot_room", "--formats gltf --image-format webp", "webp");
+  ASSERT_TRUE(fs::exists(w + "/scene_atlas_00.webp"));
+  Glb gw = parse_glb(slurp(w + "/scene.glb"));
+  EXPECT_EQ(gw.j["textures"][0]["extensions"]["EXT_texture_webp"]["source"], 0);
+  EXPECT_TRUE(std::find(gw.j["extensionsRequired"].begin(), gw.j["extensionsRequired"].end(), "EXT_texture_webp") !=
+              gw.j["extensionsRequired"].end());
+  // Lossy, but close to the PNG's texels: mean absolute difference in 8-bit levels.
+  std::string p = export_example("spot_room", "--formats gltf", "png_ref");
+  StatusOr<RgbImage> a = read_image_rgb8(p + "/scene_atlas_00.png"), b = read_image_rgb8(j + "/scene_atlas_00.jpg"),
+                     c = read_image_rgb8(w + "/scene_atlas_00.webp");
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  for (const RgbImage* lossy : {&b.value(), &c.value()}) {
+    ASSERT_EQ(lossy->pixels.size(), a.value().pixels.size());
+    double sum = 0;
+    for (size_t i = 0; i < a.value().pixels.size(); ++i) sum += std::abs(int(a.value().pixels[i]) - int(lossy->pixels[i]));
+    EXPECT_LT(sum / a.value().pixels.size(), 3.0);
+  }
+  EXPECT_LT(fs::file_size(j + "/scene_atlas_00.jpg"), fs::file_size(p + "/scene_atlas_00.png"));
+  std::string cmd = "LUMITEX_NPM_TOOLS=" + test::source_path(".npm-tools") + " node " + test::source_path("tests/gltf_validate.js") + " " +
+                    j + "/scene.glb " + w + "/scene.glb > /dev/null 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
