@@ -3,6 +3,7 @@
 #include <map>
 
 #include "formats/glb_builder.h"
+#include "formats/gltf_writer.h"
 #include "formats/image_io.h"
 #include "formats/writer_common.h"
 
@@ -89,6 +90,7 @@ Status write_vertex_color_baseline(const Scene& scene, const BakedScene& baked, 
     roots.push_back(g.add("nodes", {{"name", scene.nodes[kv.first].name}, {"mesh", mesh},
                                     {"translation", {frame.origin.x, frame.origin.y, frame.origin.z}}}));
   }
+  append_cameras(scene, frame, g, roots);
   g.json()["scene"] = 0;
   g.json()["scenes"] = ordered_json::array({{{"name", "lumitex vertex-colour baseline"}, {"nodes", roots}}});
   if (stats) *stats = st;

@@ -23,6 +23,34 @@ StatusOr<std::vector<uint8_t>> file_bytes(const std::string& path) {
 
 }  // namespace
 
+void append_cameras(const Scene& scene, const OutputFrame& frame, GltfBuilder& g, nlohmann::ordered_json& roots) {
+  for (const Camera& c : scene.cameras) {
+    ordered_json cam = {{"name", c.name}};
+    if (c.perspective) {
+      ordered_json p = {{"yfov", c.yfov_rad}, {"znear", c.znear > 0 ? c.znear : 0.01}};
+      if (c.aspect > 0) p["aspectRatio"] = c.aspect;
+      // Always a finite far plane: the input's, or one past the whole scene.
+      // (view3dscene 4.2 draws nothing with glTF's infinite projection.)
+      double far = c.zfar;
+      if (!(far > p["znear"].get<double>()))
+        far = std::max(2.0 * (glm::length(glm::dvec3(c.world[3]) - frame.origin) + frame.extent_m), 1000.0 * p["znear"].get<double>());
+      p["zfar"] = far;
+      cam["type"] = "perspective";
+      cam["perspective"] = p;
+    } else {
+      cam["type"] = "orthographic";
+      cam["orthographic"] = {{"xmag", c.xmag}, {"ymag", c.ymag}, {"znear", std::max(0.0, c.znear)},
+                             {"zfar", c.zfar > c.znear ? c.zfar : c.znear + 1000.0}};
+    }
+    int ci = g.add("cameras", cam);
+    glm::dvec3 t;
+    glm::dquat r;
+    camera_pose(c, &t, &r);
+    roots.push_back(g.add("nodes", {{"name", c.name}, {"camera", ci}, {"translation", {t.x, t.y, t.z}},
+                                    {"rotation", {r.x, r.y, r.z, r.w}}}));
+  }
+}
+
 Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,
                          const std::string& path, const std::string& bin_path, const std::string& bin_name,
                          const GltfWriteOptions& opt, GltfWriteStats* stats) {
@@ -133,26 +161,7 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
     roots.push_back(g.add("nodes", {{"name", scene.nodes[kv.first].name}, {"mesh", mesh},
                                     {"translation", {frame.origin.x, frame.origin.y, frame.origin.z}}}));
   }
-  for (const Camera& c : scene.cameras) {
-    ordered_json cam = {{"name", c.name}};
-    if (c.perspective) {
-      ordered_json p = {{"yfov", c.yfov_rad}, {"znear", c.znear > 0 ? c.znear : 0.01}};
-      if (c.aspect > 0) p["aspectRatio"] = c.aspect;
-      if (c.zfar > p["znear"].get<double>()) p["zfar"] = c.zfar;
-      cam["type"] = "perspective";
-      cam["perspective"] = p;
-    } else {
-      cam["type"] = "orthographic";
-      cam["orthographic"] = {{"xmag", c.xmag}, {"ymag", c.ymag}, {"znear", std::max(0.0, c.znear)},
-                             {"zfar", c.zfar > c.znear ? c.zfar : c.znear + 1000.0}};
-    }
-    int ci = g.add("cameras", cam);
-    glm::dvec3 t;
-    glm::dquat r;
-    camera_pose(c, &t, &r);
-    roots.push_back(g.add("nodes", {{"name", c.name}, {"camera", ci}, {"translation", {t.x, t.y, t.z}},
-                                    {"rotation", {r.x, r.y, r.z, r.w}}}));
-  }
+  append_cameras(scene, frame, g, roots);
   g.json()["scene"] = 0;
   g.json()["scenes"] = ordered_json::array({{{"name", "lumitex"}, {"nodes", roots}}});
   g.json()["asset"]["extras"] = {{"lumitex", {{"input", scene.source}, {"tone_mapping", to_string(baked.mapping.tone.op)},

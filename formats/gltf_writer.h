@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "exporter/pipeline.h"
 #include "exporter/status.h"
 #include "formats/writer_common.h"
@@ -23,6 +25,10 @@ struct GltfWriteStats {
   double worst_position_error_m = 0;             // measured by decoding what was written
   double worst_uv_error_texels = 0;
 };
+
+class GltfBuilder;
+// Adds the scene's cameras as nodes (world pose as translation + rotation) to `roots`.
+void append_cameras(const Scene& scene, const OutputFrame& frame, GltfBuilder& builder, nlohmann::ordered_json& roots);
 
 // Writes `path` (.glb, or .gltf with `bin_name` written to `bin_path`).
 Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,

@@ -2,7 +2,8 @@
 # Sets up (installs what is missing, builds from scratch into build/), installs
 # the test-only tools, and runs the whole test suite with ctest. Extra arguments
 # go to ctest (e.g. -R Writers).
-#   test-only tools: view3dscene (Debian; its tovrmlx3d checks the VRML files),
+#   test-only tools: view3dscene (Debian; tovrmlx3d checks the VRML files and
+#   view3dscene renders the outputs headless under xvfb-run),
 #   Node.js and the Khronos glTF-Validator (npm, into the ignored .npm-tools/).
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -13,6 +14,7 @@ sudo=""
 [ "$(id -u)" -eq 0 ] || sudo="sudo"
 missing=()
 command -v tovrmlx3d >/dev/null || missing+=(view3dscene)
+command -v xvfb-run >/dev/null || missing+=(xvfb xauth)
 command -v node >/dev/null || missing+=(nodejs)
 command -v npm >/dev/null || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
