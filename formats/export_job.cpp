@@ -6,6 +6,8 @@
 #include <fstream>
 #include <mutex>
 
+#include <tbb/parallel_invoke.h>
+
 #include "formats/baseline_writer.h"
 #include "formats/false_color_table.h"
 #include "formats/gltf_reader.h"
@@ -41,7 +43,8 @@ ExportOutcome run_export(const ExportJob& job) {
     settings.false_color_table = t.take();
   }
 
-  auto t_read = std::chrono::steady_clock::now();
+  const auto t_start = std::chrono::steady_clock::now();
+  auto t_read = t_start;
   log("reading " + job.input);
   StatusOr<Scene> scene_or = read_gltf(job.input);
   if (!scene_or.ok()) return fail(JobFailure::Input, scene_or.status());
@@ -108,42 +111,44 @@ ExportOutcome run_export(const ExportJob& job) {
     Status s = write_png_rgb(dir.path_for(files.legend), legend.width, legend.height, legend.pixels.data(), png);
     if (!s.ok()) return fail(JobFailure::Output, s);
   }
-  auto timed = [&](const char* stage, auto&& write) {
-    auto t0 = std::chrono::steady_clock::now();
-    Status s = write();
-    baked.report.timings_s.emplace_back(stage, seconds_since(t0));
-    return s;
-  };
+  // The scene files are independent of each other: written concurrently.
+  std::string vrml_path, gltf_path, bin_path, baseline_path;
+  const std::string bin = stem + ".bin";
   if (job.write_vrml) {
     files.vrml = stem + (job.vrml.gzip ? ".wrz" : ".wrl");
-    log("writing " + files.vrml);
-    Status s = timed("write_vrml", [&] {
-      return write_vrml_output(scene, baked, atlas_files, dir.path_for(files.vrml), job.vrml, &files.vrml_stats);
-    });
-    if (!s.ok()) return fail(JobFailure::Output, s);
+    vrml_path = dir.path_for(files.vrml);
   }
   if (job.write_gltf) {
     files.gltf = stem + (job.gltf.separate ? ".gltf" : ".glb");
     files.draco = job.gltf.draco;
-    log("writing " + files.gltf);
-    std::string bin = stem + ".bin";
-    Status s = timed("write_gltf", [&] {
-      return write_gltf_output(scene, baked, atlas_files, dir.path_for(files.gltf), job.gltf.separate ? dir.path_for(bin) : "",
-                               bin, job.gltf, &files.gltf_stats);
-    });
-    if (!s.ok()) return fail(JobFailure::Output, s);
+    gltf_path = dir.path_for(files.gltf);
+    if (job.gltf.separate) bin_path = dir.path_for(bin);
   }
   if (job.baseline) {
     files.baseline = stem + ".vertexcolor.glb";
-    log("writing " + files.baseline);
-    Status s = timed("write_baseline", [&] {
-      return write_vertex_color_baseline(scene, baked, dir.path_for(files.baseline), &files.baseline_stats);
-    });
-    if (!s.ok()) return fail(JobFailure::Output, s);
+    baseline_path = dir.path_for(files.baseline);
   }
+  log("writing the scene files");
+  Status s_vrml, s_gltf, s_base;
+  double t_vrml = 0, t_gltf = 0, t_base = 0;
+  auto run = [&](double* t, Status* s, auto&& write) {
+    auto t0 = std::chrono::steady_clock::now();
+    *s = write();
+    *t = seconds_since(t0);
+  };
+  tbb::parallel_invoke(
+      [&] { if (job.write_vrml) run(&t_vrml, &s_vrml, [&] { return write_vrml_output(scene, baked, atlas_files, vrml_path, job.vrml, &files.vrml_stats); }); },
+      [&] { if (job.write_gltf) run(&t_gltf, &s_gltf, [&] { return write_gltf_output(scene, baked, atlas_files, gltf_path, bin_path, bin, job.gltf, &files.gltf_stats); }); },
+      [&] { if (job.baseline) run(&t_base, &s_base, [&] { return write_vertex_color_baseline(scene, baked, baseline_path, &files.baseline_stats); }); });
+  for (const Status* s : {&s_vrml, &s_gltf, &s_base})
+    if (!s->ok()) return fail(JobFailure::Output, *s);
+  if (job.write_vrml) baked.report.timings_s.emplace_back("write_vrml_concurrent", t_vrml);
+  if (job.write_gltf) baked.report.timings_s.emplace_back("write_gltf_concurrent", t_gltf);
+  if (job.baseline) baked.report.timings_s.emplace_back("write_baseline_concurrent", t_base);
   for (const std::string& n : dir.names())
     files.bytes.emplace_back(n, std::filesystem::file_size(dir.tmp_path(n)));
   std::string report_name = stem + ".report.json";
+  baked.report.timings_s.emplace_back("total_wall", seconds_since(t_start));
   {
     std::ofstream f(dir.path_for(report_name), std::ios::binary);
     f << report_to_json(baked, settings, files);

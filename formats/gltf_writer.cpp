@@ -106,7 +106,8 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
     uv_range = std::max({uv_range, uhi.x - ulo.x, uhi.y - ulo.y});
   }
   DracoSettings ds;
-  ds.position_bits = quantization_bits(pos_range, pos_tol);
+  // Draco's error is per axis; the tolerance is a distance, so sqrt(3) tighter.
+  ds.position_bits = quantization_bits(pos_range, pos_tol / std::sqrt(3.0));
   ds.uv_bits = quantization_bits(uv_range, uv_tol);
   ds.speed = opt.draco_speed;
   if (opt.draco) {

@@ -89,10 +89,11 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
                                                             {"p99", s.illuminance_percentiles_lux[4]}}}};
   j["units"] = {{"length", "metre"}, {"illuminance", "lux"}, {"luminance", "cd/m2 (nits)"}};
   j["warnings"] = r.warnings;
+  // Stages in order; entries marked "within" or "concurrent" overlap others, so
+  // the whole run's wall clock ("total_wall", when the caller measured it) is
+  // not their sum.
   ordered_json tm = ordered_json::object();
-  double total = 0;
-  for (const auto& kv : r.timings_s) { tm[kv.first] = kv.second; total += kv.second; }
-  tm["total"] = total;
+  for (const auto& kv : r.timings_s) tm[kv.first] = kv.second;
   j["timings_s"] = tm;
   return j.dump(2) + "\n";
 }

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <unordered_map>
 
 #include <glm/gtc/quaternion.hpp>
 #include <zlib.h>
@@ -19,6 +20,26 @@ std::string quoted(const std::string& s) {
     o += c;
   }
   return o + "\"";
+}
+
+// Appends k / 10^decimals in the shortest fixed notation ("-0" as "0").
+void append_scaled(std::string& out, int64_t k, int decimals) {
+  if (k < 0) out += '-';
+  uint64_t a = k < 0 ? uint64_t(-k) : uint64_t(k);
+  uint64_t p = 1;
+  for (int i = 0; i < decimals; ++i) p *= 10;
+  out += std::to_string(a / p);
+  uint64_t frac = a % p;
+  if (frac == 0) {
+    if (k < 0 && a / p == 0) out.erase(out.size() - 2, 1);  // "-0" -> "0"
+    return;
+  }
+  char digits[24];
+  int n = decimals;
+  while (frac % 10 == 0) { frac /= 10; --n; }
+  for (int i = n - 1; i >= 0; --i) { digits[i] = char('0' + frac % 10); frac /= 10; }
+  out += '.';
+  out.append(digits, n);
 }
 
 int decimals_for(double quantum) { return std::clamp(int(std::ceil(-std::log10(quantum))), 0, 12); }
@@ -91,46 +112,72 @@ std::string vrml_text(const Scene& scene, const BakedScene& baked, const std::ve
     << format_fixed(frame.origin.z, pd) << "\n  children [\n";
   std::map<std::pair<int, int>, std::vector<const OutputPrimitive*>> groups;
   for (const OutputPrimitive& p : baked.primitives) groups[{p.atlas, p.side}].push_back(&p);
+  const double pscale = std::pow(10.0, pd), uscale = std::pow(10.0, ud);
+  std::string body;
   for (const auto& kv : groups) {
     const int atlas = kv.first.first, side = kv.first.second;
-    // Positions shared across charts (seams) are written once; texture
-    // coordinates per output vertex.
-    std::map<std::tuple<std::string, std::string, std::string>, int> coord_ids;
-    std::vector<std::string> coords, texcoords;
-    std::vector<int> coord_index, tex_index;
+    // Positions shared across charts (seams) are written once, keyed by their
+    // rounded value; texture coordinates per output vertex.
+    struct Key {
+      int64_t x, y, z;
+      bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+    };
+    struct KeyHash {
+      size_t operator()(const Key& k) const { return size_t((k.x * 73856093) ^ (k.y * 19349663) ^ (k.z * 83492791)); }
+    };
+    std::unordered_map<Key, int, KeyHash> coord_ids;
+    std::string coords, texcoords, coord_index, tex_index;
+    int n_coords = 0, n_tex = 0;
     for (const OutputPrimitive* p : kv.second) {
       std::vector<int> cid(p->positions_m.size()), tid(p->positions_m.size());
       for (size_t v = 0; v < p->positions_m.size(); ++v) {
         glm::dvec3 q = p->positions_m[v] - frame.origin;
-        auto key = std::make_tuple(format_fixed(q.x, pd), format_fixed(q.y, pd), format_fixed(q.z, pd));
-        auto ins = coord_ids.emplace(key, int(coords.size()));
-        if (ins.second) coords.push_back(std::get<0>(key) + " " + std::get<1>(key) + " " + std::get<2>(key));
+        Key k{std::llround(q.x * pscale), std::llround(q.y * pscale), std::llround(q.z * pscale)};
+        auto ins = coord_ids.emplace(k, n_coords);
+        if (ins.second) {
+          ++n_coords;
+          coords += "          ";
+          append_scaled(coords, k.x, pd); coords += ' ';
+          append_scaled(coords, k.y, pd); coords += ' ';
+          append_scaled(coords, k.z, pd); coords += ",\n";
+        }
         cid[v] = ins.first->second;
-        tid[v] = int(texcoords.size());
+        tid[v] = n_tex++;
         // VRML's t runs up from the image's bottom: t = 1 - v.
-        texcoords.push_back(format_fixed(p->uv[v].x, ud) + " " + format_fixed(1.0 - double(p->uv[v].y), ud));
+        texcoords += "          ";
+        append_scaled(texcoords, std::llround(double(p->uv[v].x) * uscale), ud);
+        texcoords += ' ';
+        append_scaled(texcoords, std::llround((1.0 - double(p->uv[v].y)) * uscale), ud);
+        texcoords += ",\n";
       }
-      for (uint32_t i : p->indices) { coord_index.push_back(cid[i]); tex_index.push_back(tid[i]); }
+      for (size_t i = 0; i < p->indices.size(); i += 3) {
+        coord_index += "          ";
+        tex_index += "          ";
+        for (int c = 0; c < 3; ++c) {
+          coord_index += std::to_string(cid[p->indices[i + c]]); coord_index += ' ';
+          tex_index += std::to_string(tid[p->indices[i + c]]); tex_index += ' ';
+        }
+        coord_index += "-1,\n";
+        tex_index += "-1,\n";
+      }
       st.triangles += p->indices.size() / 3;
     }
-    st.coordinates += coords.size();
-    st.texture_coordinates += texcoords.size();
-    o << "    # atlas " << atlas << ", " << (side ? "back" : "front") << " sides\n";
-    o << "    Shape {\n      appearance Appearance {\n        texture ImageTexture { url " << quoted(atlases[atlas].name)
-      << " repeatS FALSE repeatT FALSE }\n      }\n";
-    o << "      geometry IndexedFaceSet {\n        solid TRUE\n        ccw TRUE\n";
-    o << "        coord Coordinate { point [\n";
-    for (const std::string& c : coords) o << "          " << c << ",\n";
-    o << "        ] }\n        texCoord TextureCoordinate { point [\n";
-    for (const std::string& c : texcoords) o << "          " << c << ",\n";
-    o << "        ] }\n        coordIndex [\n";
-    for (size_t i = 0; i < coord_index.size(); i += 3)
-      o << "          " << coord_index[i] << " " << coord_index[i + 1] << " " << coord_index[i + 2] << " -1,\n";
-    o << "        ]\n        texCoordIndex [\n";
-    for (size_t i = 0; i < tex_index.size(); i += 3)
-      o << "          " << tex_index[i] << " " << tex_index[i + 1] << " " << tex_index[i + 2] << " -1,\n";
-    o << "        ]\n      }\n    }\n";
+    st.coordinates += n_coords;
+    st.texture_coordinates += n_tex;
+    body += "    # atlas " + std::to_string(atlas) + ", " + (side ? "back" : "front") + " sides\n";
+    body += "    Shape {\n      appearance Appearance {\n        texture ImageTexture { url " + quoted(atlases[atlas].name) +
+            " repeatS FALSE repeatT FALSE }\n      }\n";
+    body += "      geometry IndexedFaceSet {\n        solid TRUE\n        ccw TRUE\n        coord Coordinate { point [\n";
+    body += coords;
+    body += "        ] }\n        texCoord TextureCoordinate { point [\n";
+    body += texcoords;
+    body += "        ] }\n        coordIndex [\n";
+    body += coord_index;
+    body += "        ]\n        texCoordIndex [\n";
+    body += tex_index;
+    body += "        ]\n      }\n    }\n";
   }
+  o << body;
   o << "  ]\n}\n";
   if (stats) *stats = st;
   return o.str();
@@ -147,7 +194,7 @@ Status write_vrml_output(const Scene& scene, const BakedScene& baked, const std:
   }
   // gzip with zlib's gz* functions: their header carries no time stamp, so the
   // bytes do not change between runs.
-  gzFile gz = gzopen(path.c_str(), "wb9");
+  gzFile gz = gzopen(path.c_str(), "wb6");
   if (!gz) return Status::error(path + ": cannot write");
   int n = gzwrite(gz, text.data(), unsigned(text.size()));
   int closed = gzclose(gz);

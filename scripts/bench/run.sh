@@ -57,10 +57,10 @@ echo
 fi
 
 if want export || want filters; then
-echo "## Whole export, $TPM texels per metre, PNG level 6 unfiltered (the default), 2 threads"
+echo "## Whole export (atlases, VRML and glTF), $TPM texels per metre, PNG level 6 unfiltered (the default), 2 threads"
 echo
-echo "| triangles | atlases | texels | wall s | peak RSS MB | read | charts | density | bake+encode | meshes | PNG encode CPU s |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| triangles | atlases | texels | wall s | peak RSS MB | read | charts | density | bake+encode | meshes | PNG encode CPU s | VRML s | glTF s | .wrl MB | .glb MB |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for name in 10k 100k 1M 2M; do
   out="$work/out_$name"
   rm -rf "$out"
@@ -70,9 +70,11 @@ for name in 10k 100k 1M 2M; do
   python3 - "$out/scene.report.json" "$wall" "$rss" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1])); t = r["timings_s"]
+b = r["outputs"]["bytes"]
 print(f"| {r['input_triangles']:,} | {r['atlases']['count']} | {r['texels']['baked']:,} | {float(sys.argv[2]):.2f} | "
       f"{int(sys.argv[3])/1024:.0f} | {t['read']:.2f} | {t['charts']:.2f} | {t['density']:.2f} | {t['bake']:.2f} | "
-      f"{t['meshes']:.2f} | {t['png_encode_cpu_within_bake']:.2f} |")
+      f"{t['meshes']:.2f} | {t['png_encode_cpu_within_bake']:.2f} | {t.get('write_vrml_concurrent', 0):.2f} | "
+      f"{t.get('write_gltf_concurrent', 0):.2f} | {b.get('scene.wrl', 0)/1e6:.1f} | {b.get('scene.glb', 0)/1e6:.1f} |")
 PY
 done
 echo
