@@ -19,6 +19,17 @@ if(LUMITEX_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release")
 endif()
 
 option(LUMITEX_TESTS "Build the test suite" ON)
+option(LUMITEX_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LUMITEX_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(LUMITEX_SANITIZE OR LUMITEX_FUZZ)
+  # Sanitizers (and the fuzzers, which include them) instrument every file of ours.
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  if(LUMITEX_FUZZ)
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
+endif()
 option(LUMITEX_BENCH "Build the benchmark tools" ON)
 
 # Every dependency comes from Debian's packages (scripts/setup.sh installs them).
@@ -93,4 +104,13 @@ endif()
 if(LUMITEX_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# libFuzzer targets (clang): cmake -DLUMITEX_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh).
+if(LUMITEX_FUZZ)
+  foreach(target fuzz_gltf_reader fuzz_export)
+    add_executable(${target} tests/fuzz/${target}.cpp)
+    target_link_libraries(${target} PRIVATE lumitex_formats)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()

@@ -155,19 +155,26 @@ bool interiors_overlap(const glm::dvec2 a[3], const glm::dvec2 b[3], double eps)
   return true;
 }
 
-// A sparse grid over the chart plane for the overlap test.
+// A sparse grid over the chart plane for the overlap test. A triangle that spans
+// more than 4096 cells (huge next to the seed, or coordinates beyond the grid's
+// integer range) goes to `big` instead, which every test also checks.
 struct PlaneGrid {
   double cell;
   std::unordered_map<uint64_t, std::vector<uint32_t>> cells;
+  std::vector<uint32_t> big;
+  // Calls f(key) for every cell the triangle's bounding box touches; returns false
+  // (calling nothing) for a triangle that belongs in `big`.
   template <class F>
-  void for_cells(const glm::dvec2 q[3], F&& f) const {
+  bool for_cells(const glm::dvec2 q[3], F&& f) const {
     glm::dvec2 lo = glm::min(q[0], glm::min(q[1], q[2])), hi = glm::max(q[0], glm::max(q[1], q[2]));
-    int64_t x0 = int64_t(std::floor(lo.x / cell)), x1 = int64_t(std::floor(hi.x / cell));
-    int64_t y0 = int64_t(std::floor(lo.y / cell)), y1 = int64_t(std::floor(hi.y / cell));
-    // A triangle spanning very many cells (huge next to the seed) is rare; clamp the walk.
-    if ((x1 - x0 + 1) * (y1 - y0 + 1) > 4096) { x1 = x0 + 63; y1 = y0 + 63; }
-    for (int64_t y = y0; y <= y1; ++y)
-      for (int64_t x = x0; x <= x1; ++x) f((uint64_t(uint32_t(int32_t(x))) << 32) | uint32_t(int32_t(y)));
+    double fx0 = std::floor(lo.x / cell), fx1 = std::floor(hi.x / cell);
+    double fy0 = std::floor(lo.y / cell), fy1 = std::floor(hi.y / cell);
+    const double range = 1e9;  // keys hold 32-bit cell coordinates
+    if (!(std::fabs(fx0) < range && std::fabs(fx1) < range && std::fabs(fy0) < range && std::fabs(fy1) < range)) return false;
+    if ((fx1 - fx0 + 1) * (fy1 - fy0 + 1) > 4096) return false;
+    for (int64_t y = int64_t(fy0); y <= int64_t(fy1); ++y)
+      for (int64_t x = int64_t(fx0); x <= int64_t(fx1); ++x) f((uint64_t(uint32_t(int32_t(x))) << 32) | uint32_t(int32_t(y)));
+    return true;
   }
 };
 
@@ -181,12 +188,13 @@ bool any_overlap(const std::vector<glm::dvec2>& corners, double eps) {
   glm::dvec2 ext = glm::max(hi - lo, glm::dvec2(1e-300));
   double cell = std::sqrt(ext.x * ext.y / double(n));
   if (!(cell > 0)) cell = std::max(ext.x, ext.y);
-  int gx = std::clamp(int(ext.x / cell) + 1, 1, 4096), gy = std::clamp(int(ext.y / cell) + 1, 1, 4096);
+  int gx = int(std::clamp(ext.x / cell + 1.0, 1.0, 4096.0)), gy = int(std::clamp(ext.y / cell + 1.0, 1.0, 4096.0));
   std::vector<std::vector<uint32_t>> cells(size_t(gx) * gy);
   auto range = [&](const glm::dvec2* q, int* x0, int* x1, int* y0, int* y1) {
     glm::dvec2 a = glm::min(q[0], glm::min(q[1], q[2])) - lo, b = glm::max(q[0], glm::max(q[1], q[2])) - lo;
-    *x0 = std::clamp(int(a.x / ext.x * gx), 0, gx - 1); *x1 = std::clamp(int(b.x / ext.x * gx), 0, gx - 1);
-    *y0 = std::clamp(int(a.y / ext.y * gy), 0, gy - 1); *y1 = std::clamp(int(b.y / ext.y * gy), 0, gy - 1);
+    auto cell_of = [](double v, double e, int g) { return int(std::clamp(v / e * g, 0.0, double(g - 1))); };
+    *x0 = cell_of(a.x, ext.x, gx); *x1 = cell_of(b.x, ext.x, gx);
+    *y0 = cell_of(a.y, ext.y, gy); *y1 = cell_of(b.y, ext.y, gy);
   };
   for (uint32_t t = 0; t < n; ++t) {
     int x0, x1, y0, y1;
@@ -376,21 +384,28 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
       }
       double eps = 1e-9 * grid.cell;
       bool overlap = false;
-      grid.for_cells(q, [&](uint64_t key) {
+      for (uint32_t j : grid.big)
+        if (interiors_overlap(q, &corners[3 * j], eps)) return false;
+      bool in_grid = grid.for_cells(q, [&](uint64_t key) {
         if (overlap) return;
         auto it = grid.cells.find(key);
         if (it == grid.cells.end()) return;
         for (uint32_t j : it->second)
           if (interiors_overlap(q, &corners[3 * j], eps)) { overlap = true; return; }
       });
+      if (!in_grid)  // a big triangle: against everything so far
+        for (size_t j = 0; j < local.size() && !overlap; ++j) overlap = interiors_overlap(q, &corners[3 * j], eps);
       if (overlap) return false;
       uint32_t j = uint32_t(local.size());
       local.push_back(t);
       for (int k = 0; k < 3; ++k) corners.push_back(q[k]);
-      grid.for_cells(q, [&](uint64_t key) {
-        auto& v = grid.cells[key];
-        if (v.empty() || v.back() != j) v.push_back(j);
-      });
+      if (in_grid)
+        grid.for_cells(q, [&](uint64_t key) {
+          auto& v = grid.cells[key];
+          if (v.empty() || v.back() != j) v.push_back(j);
+        });
+      else
+        grid.big.push_back(j);
       return true;
     };
     // Grow breadth-first within the normal cone. Most charts never overlap
@@ -403,6 +418,7 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
       local.clear();
       corners.clear();
       grid.cells.clear();
+      grid.big.clear();
       accept(uint32_t(seed));
       assigned[seed] = 1;
       std::deque<uint32_t> queue{uint32_t(seed)};

@@ -1,5 +1,6 @@
 #include "exporter/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -80,6 +81,13 @@ Status validate_scene(const Scene& s) {
       if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) {
         std::ostringstream o;
         o << where(s, p) << ": POSITION of vertex " << v << " is not finite";
+        return Status::error(o.str());
+      }
+      // Beyond this, squared distances overflow and no renderer could show it.
+      if (std::fabs(q.x) > 1e12 || std::fabs(q.y) > 1e12 || std::fabs(q.z) > 1e12) {
+        std::ostringstream o;
+        o << where(s, p) << ": vertex " << v << " lies " << std::max({std::fabs(q.x), std::fabs(q.y), std::fabs(q.z)})
+          << " m from the origin (after its node's transform); lumitex accepts up to 1e12 m";
         return Status::error(o.str());
       }
       for (int side = 0; side < 2; ++side) {

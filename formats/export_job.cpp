@@ -46,7 +46,7 @@ ExportOutcome run_export(const ExportJob& job) {
   const auto t_start = std::chrono::steady_clock::now();
   auto t_read = t_start;
   log("reading " + job.input);
-  StatusOr<Scene> scene_or = read_gltf(job.input);
+  StatusOr<Scene> scene_or = read_gltf(job.input, job.read);
   if (!scene_or.ok()) return fail(JobFailure::Input, scene_or.status());
   const Scene& scene = scene_or.value();
   double read_s = seconds_since(t_read);

@@ -7,6 +7,7 @@
 
 #include "exporter/pipeline.h"
 #include "exporter/status.h"
+#include "formats/gltf_reader.h"
 #include "formats/gltf_writer.h"
 #include "formats/image_io.h"
 #include "formats/vrml_writer.h"
@@ -23,6 +24,7 @@ struct ExportJob {
   VrmlWriteOptions vrml;
   GltfWriteOptions gltf;
   bool baseline = false;           // --baseline vertex-color
+  ReadOptions read;
   std::function<void(const std::string& line)> log;  // progress lines; may be empty
 };
 

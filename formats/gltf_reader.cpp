@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 #include <map>
 #include <set>
 #include <sstream>
@@ -31,6 +34,7 @@ struct Reader {
   tinygltf::Model model;
   Scene scene;
   std::map<std::pair<int, bool>, int> texture_cache;  // (glTF texture, sRGB) -> Scene texture
+  uint64_t max_memory = uint64_t(8) << 30;
 
   std::string prim_where(int mesh, int prim) const {
     std::ostringstream o;
@@ -107,7 +111,7 @@ struct Reader {
     const tinygltf::Image& img = model.images[source];
     std::string name = img.uri.empty() ? (img.name.empty() ? "image " + std::to_string(source) : img.name) : img.uri;
     if (img.image.empty()) return Status::error(path + ": image '" + name + "' is missing or empty");
-    StatusOr<TextureLevel> lv = decode_image(name, img.image, srgb);
+    StatusOr<TextureLevel> lv = decode_image(name, img.image, srgb, max_memory);
     if (!lv.ok()) return Status::error(path + ": " + lv.status().message());
     Texture tex;
     tex.name = name;
@@ -337,18 +341,139 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
-StatusOr<Scene> read_gltf(const std::string& path) {
+namespace {
+
+// The JSON of a .gltf or the JSON chunk of a .glb, or empty if there is none.
+std::string json_text(const uint8_t* d, size_t n) {
+  if (n >= 20 && std::memcmp(d, "glTF", 4) == 0) {
+    uint32_t len;
+    std::memcpy(&len, d + 12, 4);
+    if (len > n - 20) return std::string();
+    return std::string(reinterpret_cast<const char*>(d + 20), len);
+  }
+  return std::string(reinterpret_cast<const char*>(d), n);
+}
+
+// Bytes in a glb's BIN chunk, or -1 if it has none.
+int64_t glb_bin_bytes(const uint8_t* d, size_t n) {
+  if (n < 20 || std::memcmp(d, "glTF", 4) != 0) return -1;
+  uint32_t jlen;
+  std::memcpy(&jlen, d + 12, 4);
+  size_t at = 20 + size_t(jlen);
+  if (at + 8 > n) return -1;
+  uint32_t blen;
+  std::memcpy(&blen, d + at, 4);
+  return int64_t(std::min<size_t>(blen, n - at - 8));
+}
+
+double number_or(const nlohmann::json& o, const char* key, double fallback) {
+  return o.is_object() && o.contains(key) && o[key].is_number() ? o[key].get<double>() : fallback;
+}
+
+// Refuses external URIs outside the input's folder, declared sizes beyond the
+// memory limit, and image buffer views outside their buffers (tinygltf 2.7 reads
+// those without a bounds check), before tinygltf reads anything for them.
+Status check_declarations(const std::string& path, const std::string& text, int64_t bin_bytes, const ReadOptions& opt) {
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return Status();  // tinygltf reports the syntax error
+  if (j.contains("images") && j["images"].is_array()) {
+    const nlohmann::json empty = nlohmann::json::array();
+    const nlohmann::json& views = j.contains("bufferViews") && j["bufferViews"].is_array() ? j["bufferViews"] : empty;
+    const nlohmann::json& buffers = j.contains("buffers") && j["buffers"].is_array() ? j["buffers"] : empty;
+    for (size_t i = 0; i < j["images"].size(); ++i) {
+      const nlohmann::json& im = j["images"][i];
+      if (!im.is_object() || !im.contains("bufferView")) continue;
+      std::string where = path + ": images[" + std::to_string(i) + "]";
+      double v = number_or(im, "bufferView", -1);
+      if (!(v >= 0 && v < double(views.size()))) return Status::error(where + " names a buffer view that does not exist");
+      const nlohmann::json& bv = views[size_t(v)];
+      double b = number_or(bv, "buffer", -1);
+      if (!(b >= 0 && b < double(buffers.size()))) return Status::error(where + "'s buffer view names a buffer that does not exist");
+      double end = number_or(bv, "byteOffset", 0) + number_or(bv, "byteLength", 0);
+      double have = number_or(buffers[size_t(b)], "byteLength", 0);
+      const nlohmann::json& buf = buffers[size_t(b)];
+      if (b == 0 && !(buf.is_object() && buf.contains("uri")) && bin_bytes >= 0) have = std::min(have, double(bin_bytes));
+      if (!(end <= have) || number_or(bv, "byteOffset", 0) < 0)
+        return Status::error(where + "'s buffer view reaches past the end of its buffer");
+    }
+  }
+  for (const char* array : {"buffers", "images"}) {
+    if (!j.contains(array) || !j[array].is_array()) continue;
+    for (size_t i = 0; i < j[array].size(); ++i) {
+      const nlohmann::json& e = j[array][i];
+      if (!e.is_object() || !e.contains("uri") || !e["uri"].is_string()) continue;
+      std::string uri = e["uri"];
+      if (uri.rfind("data:", 0) == 0 || opt.allow_outside_uris) continue;
+      std::string where = path + ": " + array + "[" + std::to_string(i) + "] uri '" + uri + "'";
+      if (uri.find("://") != std::string::npos)
+        return Status::error(where + " is a URL; lumitex reads local files only");
+      if (!uri.empty() && (uri[0] == '/' || uri[0] == '\\' || (uri.size() > 1 && uri[1] == ':')))
+        return Status::error(where + " is an absolute path; refused (--allow-outside-uris to read it)");
+      int depth = 0;
+      size_t start = 0;
+      while (start <= uri.size()) {
+        size_t end = uri.find_first_of("/\\", start);
+        std::string part = uri.substr(start, end == std::string::npos ? std::string::npos : end - start);
+        if (part == "..") --depth;
+        else if (!part.empty() && part != ".") ++depth;
+        if (depth < 0) return Status::error(where + " leaves the input's folder; refused (--allow-outside-uris to read it)");
+        if (end == std::string::npos) break;
+        start = end + 1;
+      }
+    }
+  }
+  // Declared sizes: what the accessors would become once read (doubles while
+  // converting, then the engine's arrays), and the buffers themselves.
+  double need = 0;
+  if (j.contains("accessors") && j["accessors"].is_array())
+    for (const nlohmann::json& a : j["accessors"])
+      if (a.is_object() && a.contains("count") && a["count"].is_number()) need += a["count"].get<double>() * 4 * 8 * 2;
+  if (j.contains("buffers") && j["buffers"].is_array())
+    for (const nlohmann::json& b : j["buffers"])
+      if (b.is_object() && b.contains("byteLength") && b["byteLength"].is_number()) need += b["byteLength"].get<double>();
+  if (need > double(opt.max_memory_bytes)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, ": its declared sizes need about %.1f GiB, more than --max-memory (%.1f GiB)",
+                  need / double(1 << 30), double(opt.max_memory_bytes) / double(1 << 30));
+    return Status::error(path + buf);
+  }
+  return Status();
+}
+
+}  // namespace
+
+StatusOr<Scene> read_gltf(const std::string& path, const ReadOptions& opt) {
+  if (!ends_with(path, ".glb") && !ends_with(path, ".gltf")) return Status::error(path + ": not a .gltf or .glb file");
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return Status::error(path + ": cannot be opened");
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::string dir = path.find('/') == std::string::npos ? std::string(".") : path.substr(0, path.rfind('/'));
+  return read_gltf_memory(bytes.data(), bytes.size(), path, dir, opt);
+}
+
+StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::string& path, const std::string& dir,
+                                 const ReadOptions& opt) {
   Reader r;
   r.path = path;
   r.scene.source = path;
+  r.max_memory = opt.max_memory_bytes;
+  if (size == 0) return Status::error(path + ": the file is empty");
+  if (size >= 8 && std::memcmp(data, "glTF", 4) == 0) {
+    uint32_t version;
+    std::memcpy(&version, data + 4, 4);
+    if (version != 2)
+      return Status::error(path + ": glb container version " + std::to_string(version) + "; lumitex reads glTF 2.0 (version 2)");
+  }
+  LUMITEX_RETURN_IF_ERROR(check_declarations(path, json_text(data, size), glb_bin_bytes(data, size), opt));
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(keep_image_bytes, nullptr);
   std::string err, warn;
   bool ok = false;
   try {
-    if (ends_with(path, ".glb")) ok = loader.LoadBinaryFromFile(&r.model, &err, &warn, path);
-    else if (ends_with(path, ".gltf")) ok = loader.LoadASCIIFromFile(&r.model, &err, &warn, path);
-    else return Status::error(path + ": not a .gltf or .glb file");
+    if (size >= 4 && std::memcmp(data, "glTF", 4) == 0)
+      ok = loader.LoadBinaryFromMemory(&r.model, &err, &warn, data, unsigned(size), dir);
+    else
+      ok = loader.LoadASCIIFromString(&r.model, &err, &warn, reinterpret_cast<const char*>(data), unsigned(size), dir);
   } catch (const std::exception& e) {
     return Status::error(path + ": cannot be parsed: " + e.what());
   }
@@ -356,6 +481,8 @@ StatusOr<Scene> read_gltf(const std::string& path) {
     while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
     return Status::error(path + ": cannot be read as glTF 2.0: " + (err.empty() ? "unknown error" : err));
   }
+  if (r.model.asset.version.rfind("2.", 0) != 0)
+    return Status::error(path + ": asset version '" + r.model.asset.version + "'; lumitex reads glTF 2.0");
   static const std::set<std::string> supported = {"KHR_draco_mesh_compression", "KHR_materials_emissive_strength",
                                                   "KHR_materials_diffuse_transmission", "KHR_materials_unlit"};
   for (const std::string& ext : r.model.extensionsRequired)
@@ -380,7 +507,6 @@ StatusOr<Scene> read_gltf(const std::string& path) {
   for (int m = 0; m < int(r.model.materials.size()); ++m) LUMITEX_RETURN_IF_ERROR(r.read_material(m, &r.scene.materials[m]));
   r.scene.materials.back().name = "default";
   // Every file the input consists of, so that no output may replace one.
-  std::string dir = path.find('/') == std::string::npos ? std::string(".") : path.substr(0, path.rfind('/'));
   r.scene.input_files.push_back(path);
   for (const auto& b : r.model.buffers)
     if (!b.uri.empty() && b.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + b.uri);

@@ -4,6 +4,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "exporter/tonemap.h"
@@ -19,7 +20,7 @@ static const char* format_by_content(const std::vector<uint8_t>& b) {
   return nullptr;
 }
 
-StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb) {
+StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb, uint64_t max_bytes) {
   const char* fmt = format_by_content(bytes);
   if (!fmt) return Status::error("image '" + name + "' is not a PNG, JPEG or WebP image (" + std::to_string(bytes.size()) + " bytes)");
   Filesystem::IOMemReader mem(bytes.data(), bytes.size());
@@ -30,7 +31,13 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
   const ImageSpec spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
     return Status::error("image '" + name + "' has no pixels");
-  if (double(spec.width) * spec.height > 1.0e9) return Status::error("image '" + name + "' is too large");
+  double need = double(spec.width) * spec.height * (sizeof(glm::vec4) * 4.0 / 3.0 + spec.nchannels * 4.0);
+  if (need > double(max_bytes)) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "image '%s' (%d x %d) would need %.2f GiB decoded, more than --max-memory (%.2f GiB)", name.c_str(),
+                  spec.width, spec.height, need / double(1 << 30), double(max_bytes) / double(1 << 30));
+    return Status::error(buf);
+  }
   std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, TypeDesc::FLOAT, px.data()))
     return Status::error("image '" + name + "' cannot be decoded: " + in->geterror());

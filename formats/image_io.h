@@ -12,7 +12,10 @@ namespace lumitex {
 
 // Decodes an encoded image (PNG, JPEG, ... by content) into linear RGBA float.
 // srgb: decode the colour channels through the sRGB curve (alpha stays linear).
-StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb);
+// Refuses, before decoding, an image whose float texels and mip chain would need
+// more than `max_bytes`.
+StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb,
+                                    uint64_t max_bytes = uint64_t(8) << 30);
 
 struct PngOptions {
   // zlib level and libpng row filters; docs/BENCHMARKS.md has the measurements.

@@ -11,4 +11,6 @@ build/lumitex export examples/spot_room/scene.gltf -o "$out"
 echo
 echo "demo: outputs are in $out:"
 ls -1 "$out" | sed 's/^/  /'
-echo "demo: the report is $out/scene.report.json; the atlases are the PNG files."
+echo "demo: VRML97: $out/scene.wrl   (e.g. view3dscene $out/scene.wrl)"
+echo "demo: glTF 2.0 (Draco): $out/scene.glb   (any glTF viewer with Draco: three.js, model-viewer, Blender)"
+echo "demo: the atlases are the PNG files; what was done and measured is in $out/scene.report.json"

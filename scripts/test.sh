@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up (installs what is missing, builds from scratch into build/), installs
-# the test-only tools, and runs the whole test suite with ctest. Extra arguments
-# go to ctest (e.g. -R Writers).
+# the test-only tools, and runs the whole test suite with ctest, then again built
+# with AddressSanitizer + UndefinedBehaviorSanitizer. Extra arguments go to ctest
+# (e.g. -R Writers).
 #   test-only tools: view3dscene (Debian; tovrmlx3d checks the VRML files and
 #   view3dscene renders the outputs headless under xvfb-run),
 #   Node.js and the Khronos glTF-Validator (npm, into the ignored .npm-tools/).
@@ -32,3 +33,14 @@ fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
 ctest --test-dir build --output-on-failure -j "$jobs" "$@"
+
+# The same suite built with AddressSanitizer and UndefinedBehaviorSanitizer
+# (build-asan/), unless LUMITEX_SKIP_SANITIZERS=1.
+if [ "${LUMITEX_SKIP_SANITIZERS:-0}" != 1 ]; then
+  echo "test: the suite again under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/)" >&2
+  rm -rf build-asan
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLUMITEX_SANITIZE=ON -DLUMITEX_BENCH=OFF >/dev/null
+  cmake --build build-asan -j "$jobs" 2>&1 | grep -vE '^\[ *[0-9]+%\]' >&2 || true
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure -j "$jobs" "$@"
+fi

@@ -12,6 +12,8 @@ add_executable(lumitex_tests
   test_cli.cpp
   test_examples.cpp
   test_writers.cpp
+  test_bad_inputs.cpp
+  test_fuzz_regressions.cpp
   test_render_view3dscene.cpp)
 target_link_libraries(lumitex_tests PRIVATE lumitex_cli lumitex_formats draco::draco ZLIB::ZLIB nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(lumitex_tests PRIVATE

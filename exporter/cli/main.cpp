@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   job.gltf.draco = o.draco;
   job.gltf.draco_speed = o.draco_speed;
   job.baseline = o.baseline;
+  job.read.allow_outside_uris = o.allow_outside_uris;
+  job.read.max_memory_bytes = uint64_t(o.max_memory_gib * double(uint64_t(1) << 30));
   if (!o.quiet) job.log = [](const std::string& line) { std::cerr << "lumitex: " << line << "\n"; };
   ExportOutcome r = run_export(job);
   for (const std::string& w : r.warnings) std::cerr << "lumitex: warning: " << w << "\n";

@@ -1,0 +1,165 @@
+// The bad-input catalogue: malformed or hostile inputs and contradictory options,
+// each run through the CLI with the exit code and the message it must produce.
+// Nothing may crash or hang, nothing may be written, and every message names
+// what is wrong and where.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+
+#include "tests/test_util.h"
+
+using namespace lumitex;
+using test::GltfDoc;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct BadCase {
+  const char* name;
+  // Writes the input into `dir` and returns the command-line arguments after "export".
+  std::function<std::string(const std::string& dir)> make;
+  int exit_code;
+  std::vector<const char*> message;  // substrings the message must hold
+};
+
+json quad(GltfDoc& d, std::vector<float> e = std::vector<float>(12, 100.0f)) {
+  std::vector<float> pos = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+  return {{"POSITION", d.floats(pos, "VEC3")}, {"_ILLUMINANCE_FRONT", d.floats(e, "VEC3")}};
+}
+
+std::string save(GltfDoc& d, const std::string& dir, const std::string& name = "in.gltf") {
+  d.save(dir + "/" + name);
+  return dir + "/" + name + " -o " + dir + "/out";
+}
+
+std::string write(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+// A valid .glb of one lit quad.
+std::string glb_bytes() {
+  GltfDoc d;
+  test::add_quad(d, "q", 100.0f);
+  json j = d.j;
+  j["buffers"] = {{{"byteLength", d.bin.size()}}};
+  std::string text = j.dump();
+  while (text.size() % 4) text += ' ';
+  std::string bin(d.bin.begin(), d.bin.end());
+  while (bin.size() % 4) bin += '\0';
+  auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+  return u32(0x46546C67) + u32(2) + u32(uint32_t(28 + text.size() + bin.size())) + u32(uint32_t(text.size())) + u32(0x4E4F534A) + text +
+         u32(uint32_t(bin.size())) + u32(0x004E4942) + bin;
+}
+
+std::string with_texture(GltfDoc& d, const std::string& uri) {
+  d.j["images"] = {{{"uri", uri}}};
+  d.j["textures"] = {{{"source", 0}}};
+  int m = d.material({{"name", "tiled"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0}}}});
+  test::add_quad(d, "q", 100.0f, m);
+  return "";
+}
+
+std::vector<BadCase> catalogue() {
+  const std::string in = "in.gltf";
+  return {
+      {"empty file", [](const std::string& d) { write(d + "/in.gltf", ""); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "empty"}},
+      {"truncated glb", [](const std::string& d) { std::string b = glb_bytes(); write(d + "/in.glb", b.substr(0, b.size() / 2)); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb", "cannot be read as glTF"}},
+      {"glb chunk length past the end", [](const std::string& d) { std::string b = glb_bytes(); uint32_t big = 1u << 30; std::memcpy(&b[12], &big, 4); write(d + "/in.glb", b); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb"}},
+      {"glb JSON chunk is not JSON", [](const std::string& d) { std::string b = glb_bytes(); for (int i = 20; i < 40; ++i) b[i] = '#'; write(d + "/in.glb", b); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb", "cannot be read as glTF"}},
+      {"glb with a wrong version", [](const std::string& d) { std::string b = glb_bytes(); b[4] = 1; write(d + "/in.glb", b); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb", "container version 1"}},
+      {"JSON that is not glTF", [](const std::string& d) { write(d + "/in.gltf", "{\"hello\": \"world\"}"); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "cannot be read as glTF"}},
+      {"JSON syntax error", [](const std::string& d) { write(d + "/in.gltf", "{\"asset\": {\"version\": \"2.0\""); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "cannot be read as glTF"}},
+      {"not a glTF file name", [](const std::string& d) { write(d + "/in.obj", "v 0 0 0"); return d + "/in.obj -o " + d + "/out"; }, 1, {"in.obj", "not a .gltf or .glb"}},
+      {"missing input", [](const std::string& d) { return d + "/nothing.gltf -o " + d + "/out"; }, 1, {"nothing.gltf", "cannot be opened"}},
+      {"accessor past its buffer", [](const std::string& d) { GltfDoc g; json a = quad(g); g.j["accessors"][int(a["POSITION"])]["count"] = 5000; g.mesh("m", a, g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"mesh 'm'", "POSITION", "past the end of its buffer"}},
+      {"absurd accessor count", [](const std::string& d) { GltfDoc g; json a = quad(g); g.j["accessors"][int(a["POSITION"])]["count"] = 4000000000000.0; g.mesh("m", a, g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"in.gltf", "--max-memory"}},
+      {"buffer view past its buffer", [](const std::string& d) { GltfDoc g; json a = quad(g); g.j["bufferViews"][0]["byteLength"] = 100000; g.mesh("m", a, g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"in.gltf"}},
+      {"illuminance of the wrong component type", [](const std::string& d) { GltfDoc g; json a = quad(g); g.j["accessors"][int(a["_ILLUMINANCE_FRONT"])]["componentType"] = 5125; g.mesh("m", a, g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"mesh 'm'", "_ILLUMINANCE_FRONT must be VEC3 FLOAT"}},
+      {"illuminance of the wrong type", [](const std::string& d) { GltfDoc g; json a = quad(g); a["_ILLUMINANCE_FRONT"] = g.floats(std::vector<float>(8, 1.0f), "VEC2"); g.mesh("m", a, g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"mesh 'm'", "_ILLUMINANCE_FRONT", "expected 3"}},
+      {"float indices", [](const std::string& d) { GltfDoc g; json a = quad(g); int ia = g.floats({0, 1, 2}, "SCALAR"); g.mesh("m", a, ia, -1); return save(g, d); }, 1, {"mesh 'm'", "indices must be unsigned integers"}},
+      {"index out of range", [](const std::string& d) { GltfDoc g; g.mesh("m", quad(g), g.indices({0, 1, 9}), -1); return save(g, d); }, 1, {"mesh 'm'", "primitive 0", "index 9 at position 2"}},
+      {"indices not a whole number of triangles", [](const std::string& d) { GltfDoc g; g.mesh("m", quad(g), g.indices({0, 1, 2, 3}), -1); return save(g, d); }, 1, {"mesh 'm'", "not a whole number of triangles"}},
+      {"illuminance count differs from POSITION", [](const std::string& d) { GltfDoc g; json a = quad(g); a["_ILLUMINANCE_FRONT"] = g.floats(std::vector<float>(9, 1.0f), "VEC3"); g.mesh("m", a, g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"mesh 'm'", "_ILLUMINANCE_FRONT has 3 elements, POSITION 4"}},
+      {"NaN illuminance", [](const std::string& d) { GltfDoc g; std::vector<float> e(12, 1.0f); e[4] = std::nanf(""); g.mesh("m", quad(g, e), g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"mesh 'm'", "_ILLUMINANCE_FRONT of vertex 1", "finite"}},
+      {"infinite illuminance", [](const std::string& d) { GltfDoc g; std::vector<float> e(12, 1.0f); e[9] = INFINITY; g.mesh("m", quad(g, e), g.indices({0, 1, 2, 0, 2, 3}), -1); return save(g, d); }, 1, {"mesh 'm'", "_ILLUMINANCE_FRONT of vertex 3"}},
+      {"negative illuminance", [](const std::string& d) { GltfDoc g; std::vector<float> e(12, 1.0f); e[0] = -0.5f; g.mesh("m", quad(g, e), g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"mesh 'm'", "_ILLUMINANCE_FRONT of vertex 0", ">= 0 lux"}},
+      {"non-finite position", [](const std::string& d) { GltfDoc g; json a = {{"POSITION", g.floats({0, 0, 0, 1, NAN, 0, 1, 1, 0}, "VEC3")}, {"_ILLUMINANCE_FRONT", g.floats(std::vector<float>(9, 1.0f), "VEC3")}}; g.mesh("m", a, -1, -1); return save(g, d); }, 1, {"mesh 'm'", "POSITION of vertex 1 is not finite"}},
+      {"no POSITION", [](const std::string& d) { GltfDoc g; g.mesh("m", {{"_ILLUMINANCE_FRONT", g.floats(std::vector<float>(9, 1.0f), "VEC3")}}, -1, -1); return save(g, d); }, 1, {"mesh 'm'", "no POSITION"}},
+      {"no illuminance", [](const std::string& d) { GltfDoc g; g.mesh("m", {{"POSITION", g.floats(std::vector<float>(9, 1.0f), "VEC3")}}, -1, -1); return save(g, d); }, 1, {"mesh 'm'", "no _ILLUMINANCE_FRONT"}},
+      {"sparse accessor", [](const std::string& d) { GltfDoc g; json a = quad(g); int ai = a["_ILLUMINANCE_FRONT"]; int iv = g.view(std::vector<uint32_t>{0}.data(), 4); int vv = g.view(std::vector<float>{1, 2, 3}.data(), 12); g.j["accessors"][ai]["sparse"] = {{"count", 1}, {"indices", {{"bufferView", iv}, {"componentType", 5125}}}, {"values", {{"bufferView", vv}}}}; g.mesh("m", a, g.indices({0, 1, 2}), -1); return save(g, d); }, 1, {"mesh 'm'", "sparse accessor"}},
+      {"missing image", [](const std::string& d) { GltfDoc g; with_texture(g, "tiles.png"); return save(g, d); }, 1, {"tiles.png"}},
+      {"corrupt image", [](const std::string& d) { write(d + "/tiles.png", "\x89PNG\r\n\x1a\n garbage garbage"); GltfDoc g; with_texture(g, "tiles.png"); return save(g, d); }, 1, {"tiles.png", "cannot be decoded"}},
+      {"image that is not an image", [](const std::string& d) { write(d + "/tiles.png", "hello"); GltfDoc g; with_texture(g, "tiles.png"); return save(g, d); }, 1, {"tiles.png", "not a PNG, JPEG or WebP"}},
+      {"URI escaping the input's folder", [](const std::string& d) { GltfDoc g; with_texture(g, "../secret.png"); return save(g, d); }, 1, {"images[0] uri '../secret.png'", "leaves the input's folder"}},
+      {"absolute path URI", [](const std::string& d) { GltfDoc g; with_texture(g, "/etc/passwd"); return save(g, d); }, 1, {"images[0] uri '/etc/passwd'", "absolute path"}},
+      {"URL", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); json j = g.j; g.save(d + "/in.gltf"); json f = json::parse(std::ifstream(d + "/in.gltf")); f["buffers"][0]["uri"] = "http://example.com/scene.bin"; std::ofstream(d + "/in.gltf") << f.dump(); return d + "/in.gltf -o " + d + "/out"; }, 1, {"buffers[0] uri 'http://example.com/scene.bin'", "URL"}},
+      {"missing buffer file", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); g.save(d + "/in.gltf"); json f = json::parse(std::ifstream(d + "/in.gltf")); f["buffers"][0]["uri"] = "scene.bin"; std::ofstream(d + "/in.gltf") << f.dump(); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "scene.bin"}},
+      {"mesh used by two nodes", [](const std::string& d) { GltfDoc g; int m = test::add_quad(g, "shared", 100.0f); g.node("copy", m); return save(g, d); }, 1, {"mesh 'shared'", "used by nodes 0 and 1"}},
+      {"zero triangles", [](const std::string& d) { GltfDoc g; g.mesh("dots", quad(g), -1, -1, 0); return save(g, d); }, 1, {"no triangles"}},
+      {"empty scene", [](const std::string& d) { write(d + "/in.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"scene\": 0, \"scenes\": [{\"nodes\": []}]}"); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "no triangles"}},
+      {"glTF 1.0 asset", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); g.j["asset"]["version"] = "1.0"; return save(g, d); }, 1, {"in.gltf", "version"}},
+      {"only degenerate triangles", [](const std::string& d) { GltfDoc g; json a = {{"POSITION", g.floats({0, 0, 0, 1, 1, 1, 2, 2, 2}, "VEC3")}, {"_ILLUMINANCE_FRONT", g.floats(std::vector<float>(9, 1.0f), "VEC3")}}; g.mesh("line", a, -1, -1); return save(g, d); }, 1, {"no triangle with area"}},
+      {"unsupported required extension", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); g.j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"}; g.j["extensionsRequired"] = {"EXT_mesh_gpu_instancing"}; return save(g, d); }, 1, {"requires extension EXT_mesh_gpu_instancing"}},
+      {"node that is its own ancestor", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); g.j["nodes"][0]["children"] = {0}; return save(g, d); }, 1, {"in.gltf"}},
+      {"material index out of range", [](const std::string& d) { GltfDoc g; g.mesh("m", quad(g), g.indices({0, 1, 2}), 7); return save(g, d); }, 1, {"in.gltf"}},
+      {"kd above 1", [](const std::string& d) { GltfDoc g; int m = g.material({{"name", "glow"}, {"extras", {{"lumitex", {{"kd", 1.5}}}}}}); test::add_quad(g, "q", 100.0f, m); return save(g, d); }, 1, {"material 'glow'", "kd and ktd must lie in [0, 1]"}},
+      {"texture on TEXCOORD_1", [](const std::string& d) { GltfDoc g; write(d + "/t.png", ""); g.j["images"] = {{{"uri", "t.png"}}}; g.j["textures"] = {{{"source", 0}}}; int m = g.material({{"name", "lm"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}, {"texCoord", 1}}}}}}); test::add_quad(g, "q", 100.0f, m); return save(g, d); }, 1, {"material 'lm'", "TEXCOORD_1", "TEXCOORD_0 only"}},
+      {"declared sizes above --max-memory", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --max-memory 0.001"; }, 1, {"scene.gltf", "more than --max-memory"}},
+      {"contradictory options: table without false colour", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --false-color-table t.txt"; }, 2, {"--false-color-table needs --false-color"}},
+      {"contradictory options: webp with VRML", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --image-format webp"; }, 2, {"VRML97 browsers read PNG and JPEG"}},
+      {"unknown option", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --colour"; }, 2, {"unknown option --colour"}},
+      {"bad false-colour table", [](const std::string& d) { write(d + "/t.txt", "0 0 0 0\n10 300 0 0\n"); return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --false-color luminance --false-color-table " + d + "/t.txt"; }, 1, {"t.txt:2", "0..255"}},
+  };
+}
+
+}  // namespace
+
+TEST(BadInputs, CatalogueHasClearErrorsAndNoOutput) {
+  std::vector<BadCase> cases = catalogue();
+  ASSERT_GE(cases.size(), 30u);
+  int i = 0;
+  for (const BadCase& c : cases) {
+    std::string dir = test::temp_dir("bad_" + std::to_string(i++));
+    std::string args = c.make(dir);
+    test::RunResult r = test::run_cli("export " + args);
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.name << ": " << r.err;
+    for (const char* part : c.message) EXPECT_NE(r.err.find(part), std::string::npos) << c.name << ": '" << part << "' not in: " << r.err;
+    EXPECT_NE(r.err.find("lumitex: "), std::string::npos) << c.name;
+    EXPECT_EQ(r.err.find("Assertion"), std::string::npos) << c.name;
+    EXPECT_FALSE(fs::exists(dir + "/out")) << c.name << ": left output behind";
+  }
+}
+
+TEST(BadInputs, OutputThatWouldReplaceAnInputIsRefused) {
+  // The input's texture is named like an atlas and the output folder is the
+  // input's folder: refused, nothing replaced.
+  std::string dir = test::temp_dir("overwrite");
+  fs::copy_file(test::source_path("examples/spot_room/floor_tiles.png"), dir + "/scene_atlas_00.png");
+  json j = json::parse(std::ifstream(test::source_path("examples/spot_room/scene.gltf")));
+  j["images"][0]["uri"] = "scene_atlas_00.png";
+  fs::copy_file(test::source_path("examples/spot_room/scene.bin"), dir + "/scene.bin");
+  std::ofstream(dir + "/scene.gltf") << j.dump();
+  auto before = fs::file_size(dir + "/scene_atlas_00.png");
+  test::RunResult r = test::run_cli("export " + dir + "/scene.gltf -o " + dir);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("would overwrite an input"), std::string::npos) << r.err;
+  EXPECT_EQ(fs::file_size(dir + "/scene_atlas_00.png"), before);
+  EXPECT_FALSE(fs::exists(dir + "/scene.wrl"));
+  EXPECT_FALSE(fs::exists(dir + "/scene.report.json"));
+}
+
+TEST(BadInputs, AllowOutsideUrisReadsAParentFolder) {
+  std::string dir = test::temp_dir("outside");
+  fs::create_directories(dir + "/sub");
+  fs::copy_file(test::source_path("examples/spot_room/floor_tiles.png"), dir + "/tiles.png");
+  GltfDoc g;
+  with_texture(g, "../tiles.png");
+  g.save(dir + "/sub/in.gltf");
+  EXPECT_EQ(test::run_cli("export " + dir + "/sub/in.gltf -o " + dir + "/out --quiet").exit_code, 1);
+  test::RunResult ok = test::run_cli("export " + dir + "/sub/in.gltf -o " + dir + "/out --quiet --allow-outside-uris");
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}
