@@ -1,12 +1,34 @@
 #include "formats/output_dir.h"
 
 #include <filesystem>
+#include <mutex>
 #include <system_error>
 #include <unistd.h>
 
 namespace lumitex {
 
 namespace fs = std::filesystem;
+
+namespace {
+std::mutex pending_mutex;
+std::vector<std::pair<std::string, std::string>> pending;  // (temporary folder, created output folder or "")
+
+void forget(const std::string& tmp) {
+  std::lock_guard<std::mutex> l(pending_mutex);
+  for (size_t i = 0; i < pending.size(); ++i)
+    if (pending[i].first == tmp) { pending.erase(pending.begin() + i); return; }
+}
+}  // namespace
+
+void remove_pending_outputs() {
+  std::lock_guard<std::mutex> l(pending_mutex);
+  std::error_code ec;
+  for (const auto& p : pending) {
+    fs::remove_all(p.first, ec);
+    if (!p.second.empty() && fs::is_empty(p.second, ec)) fs::remove(p.second, ec);
+  }
+  pending.clear();
+}
 
 StatusOr<OutputDir> OutputDir::open(const std::string& dir) {
   std::error_code ec;
@@ -19,7 +41,12 @@ StatusOr<OutputDir> OutputDir::open(const std::string& dir) {
   d.created_ = !existed;
   for (int attempt = 0; attempt < 100; ++attempt) {
     std::string tmp = (fs::path(dir) / (".lumitex-tmp-" + std::to_string(::getpid()) + "-" + std::to_string(attempt))).string();
-    if (fs::create_directory(tmp, ec)) { d.tmp_ = tmp; return d; }
+    if (fs::create_directory(tmp, ec)) {
+      d.tmp_ = tmp;
+      std::lock_guard<std::mutex> l(pending_mutex);
+      pending.emplace_back(tmp, d.created_ ? dir : std::string());
+      return d;
+    }
   }
   return Status::error(dir + ": cannot create a temporary folder for the outputs: " + ec.message());
 }
@@ -32,6 +59,7 @@ OutputDir::OutputDir(OutputDir&& o) noexcept
 
 OutputDir::~OutputDir() {
   if (tmp_.empty()) return;
+  forget(tmp_);
   std::error_code ec;
   fs::remove_all(tmp_, ec);
   // A failed run leaves no trace: not even the folder it created.

@@ -9,6 +9,10 @@
 
 namespace lumitex {
 
+// Removes the temporary folders of every OutputDir not yet committed (and output
+// folders they created, if empty): what an interrupted run calls before exiting.
+void remove_pending_outputs();
+
 class OutputDir {
 public:
   // Creates `dir` if needed and a fresh temporary folder inside it.

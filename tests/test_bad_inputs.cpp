@@ -6,7 +6,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <chrono>
 #include <functional>
+#include <thread>
 
 #include "tests/test_util.h"
 
@@ -162,4 +164,34 @@ TEST(BadInputs, AllowOutsideUrisReadsAParentFolder) {
   EXPECT_EQ(test::run_cli("export " + dir + "/sub/in.gltf -o " + dir + "/out --quiet").exit_code, 1);
   test::RunResult ok = test::run_cli("export " + dir + "/sub/in.gltf -o " + dir + "/out --quiet --allow-outside-uris");
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}
+
+TEST(BadInputs, InterruptLeavesTheFolderAsItWas) {
+  // A long export (dense texels, many atlases), interrupted once its temporary
+  // folder exists.
+  std::string dir = test::temp_dir("interrupt");
+  fs::create_directories(dir + "/out");
+  std::ofstream(dir + "/out/keep.txt") << "mine";
+  std::string cmd = std::string(LUMITEX_BINARY) + " export " + test::source_path("examples/spot_room/scene.gltf") + " -o " + dir +
+                    "/out --texels-per-metre 900 --max-texels-per-metre 900 --atlas-size 1024 --quiet 2> " + dir + "/err.txt & echo $! > " +
+                    dir + "/pid.txt";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::string pid;
+  bool saw_tmp = false;
+  for (int i = 0; i < 400 && !saw_tmp; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    for (auto& e : fs::directory_iterator(dir + "/out"))
+      if (e.path().filename().string().rfind(".lumitex-tmp-", 0) == 0) saw_tmp = true;
+  }
+  std::ifstream(dir + "/pid.txt") >> pid;
+  ASSERT_TRUE(saw_tmp) << "the export never started writing";
+  ASSERT_EQ(std::system(("kill -INT " + pid).c_str()), 0);
+  for (int i = 0; i < 400 && std::system(("kill -0 " + pid + " 2>/dev/null").c_str()) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  std::vector<std::string> left;
+  for (auto& e : fs::directory_iterator(dir + "/out")) left.push_back(e.path().filename().string());
+  EXPECT_EQ(left, std::vector<std::string>{"keep.txt"});
+  std::ifstream ef(dir + "/err.txt");
+  std::string err((std::istreambuf_iterator<char>(ef)), std::istreambuf_iterator<char>());
+  EXPECT_NE(err.find("interrupted"), std::string::npos) << err;
 }

@@ -1,9 +1,39 @@
 // lumitex's command line: argv into settings, the job's status into an exit code.
+#include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <thread>
+
+#include <pthread.h>
+#include <unistd.h>
 
 #include "exporter/cli/options.h"
 #include "formats/export_job.h"
+#include "formats/output_dir.h"
+
+namespace {
+
+// SIGINT, SIGTERM and SIGHUP are blocked in every thread and taken by one thread
+// with sigwait(), so the cleanup runs in an ordinary context: the outputs not yet
+// moved into place are removed and the folder is left as it was.
+void handle_interrupts() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);  // before any worker thread exists
+  std::thread([set] {
+    int sig = 0;
+    if (sigwait(&set, &sig) != 0) return;
+    lumitex::remove_pending_outputs();
+    const char msg[] = "lumitex: interrupted; nothing written\n";
+    (void)!write(2, msg, sizeof msg - 1);
+    _exit(128 + sig);
+  }).detach();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace lumitex;
@@ -13,6 +43,7 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   const CliOptions& o = parsed.value();
+  handle_interrupts();
   if (o.help) { std::cout << help_text(); return kExitOk; }
   if (o.version) { std::cout << "lumitex 0.1.0\n"; return kExitOk; }
 

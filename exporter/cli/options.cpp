@@ -146,7 +146,8 @@ std::string help_text() {
        "  0  success\n"
        "  1  the input cannot be used (unreadable, malformed, or not a lit scene); nothing written\n"
        "  2  bad command line\n"
-       "  3  the outputs cannot be written; the output folder is left as it was\n";
+       "  3  the outputs cannot be written; the output folder is left as it was\n"
+       "  130, 143  interrupted (SIGINT, SIGTERM); the output folder is left as it was\n";
   return o.str();
 }
 
