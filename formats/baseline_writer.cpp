@@ -84,15 +84,7 @@ Status write_vertex_color_baseline(const Scene& scene, const BakedScene& baked, 
       st.vertices += p.positions_m.size();
     }
   }
-  ordered_json roots = ordered_json::array();
-  for (auto& kv : prims_by_node) {
-    int mesh = g.add("meshes", {{"name", scene.nodes[kv.first].name}, {"primitives", kv.second}});
-    roots.push_back(g.add("nodes", {{"name", scene.nodes[kv.first].name}, {"mesh", mesh},
-                                    {"translation", {frame.origin.x, frame.origin.y, frame.origin.z}}}));
-  }
-  append_cameras(scene, frame, g, roots);
-  g.json()["scene"] = 0;
-  g.json()["scenes"] = ordered_json::array({{{"name", "lumitex vertex-colour baseline"}, {"nodes", roots}}});
+  append_scene(scene, frame, prims_by_node, "lumitex vertex-colour baseline", g);
   if (stats) *stats = st;
   return g.write_glb(path);
 }

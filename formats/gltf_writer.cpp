@@ -51,6 +51,19 @@ void append_cameras(const Scene& scene, const OutputFrame& frame, GltfBuilder& g
   }
 }
 
+void append_scene(const Scene& scene, const OutputFrame& frame, const std::map<int, nlohmann::ordered_json>& prims_by_node,
+                  const std::string& name, GltfBuilder& g) {
+  ordered_json roots = ordered_json::array();
+  for (const auto& kv : prims_by_node) {
+    int mesh = g.add("meshes", {{"name", scene.nodes[kv.first].name}, {"primitives", kv.second}});
+    roots.push_back(g.add("nodes", {{"name", scene.nodes[kv.first].name}, {"mesh", mesh},
+                                    {"translation", {frame.origin.x, frame.origin.y, frame.origin.z}}}));
+  }
+  append_cameras(scene, frame, g, roots);
+  g.json()["scene"] = 0;
+  g.json()["scenes"] = ordered_json::array({{{"name", name}, {"nodes", roots}}});
+}
+
 Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,
                          const std::string& path, const std::string& bin_path, const std::string& bin_name,
                          const GltfWriteOptions& opt, GltfWriteStats* stats) {
@@ -156,15 +169,7 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
     st.vertices += p.positions_m.size();
     prims_by_node[p.node].push_back(prim);
   }
-  ordered_json roots = ordered_json::array();
-  for (auto& kv : prims_by_node) {
-    int mesh = g.add("meshes", {{"name", scene.nodes[kv.first].name}, {"primitives", kv.second}});
-    roots.push_back(g.add("nodes", {{"name", scene.nodes[kv.first].name}, {"mesh", mesh},
-                                    {"translation", {frame.origin.x, frame.origin.y, frame.origin.z}}}));
-  }
-  append_cameras(scene, frame, g, roots);
-  g.json()["scene"] = 0;
-  g.json()["scenes"] = ordered_json::array({{{"name", "lumitex"}, {"nodes", roots}}});
+  append_scene(scene, frame, prims_by_node, "lumitex", g);
   g.json()["asset"]["extras"] = {{"lumitex", {{"input", scene.source}, {"tone_mapping", to_string(baked.mapping.tone.op)},
                                               {"false_color", to_string(baked.false_color)}, {"units", "metres"}}}};
   if (stats) *stats = st;

@@ -1,6 +1,7 @@
 // glTF 2.0 output: unlit materials whose base colour is an atlas, meshes
 // compressed with KHR_draco_mesh_compression (or plain), node names and cameras.
 #pragma once
+#include <map>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,11 @@ struct GltfWriteStats {
 class GltfBuilder;
 // Adds the scene's cameras as nodes (world pose as translation + rotation) to `roots`.
 void append_cameras(const Scene& scene, const OutputFrame& frame, GltfBuilder& builder, nlohmann::ordered_json& roots);
+
+// Adds one node and mesh per source node (named as the node, placed at the frame's
+// origin) from its primitives, the cameras, and the scene that lists them.
+void append_scene(const Scene& scene, const OutputFrame& frame, const std::map<int, nlohmann::ordered_json>& prims_by_node,
+                  const std::string& name, GltfBuilder& builder);
 
 // Writes `path` (.glb, or .gltf with `bin_name` written to `bin_path`).
 Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std::vector<AtlasFile>& atlases,
