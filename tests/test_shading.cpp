@@ -6,6 +6,7 @@
 
 #include "exporter/bake.h"
 #include "exporter/density.h"
+#include "exporter/gutter.h"
 #include "exporter/shading.h"
 #include "exporter/texture.h"
 #include "tests/test_util.h"
@@ -164,4 +165,24 @@ TEST(Bake, IsolatedSubTexelTriangleStillGetsItsTexel) {
   EXPECT_EQ(tx.owned + tx.edge, 1u);
   for (size_t i = 0; i < tx.state.size(); ++i)
     if (tx.state[i] != kEmpty) EXPECT_NEAR(tx.value[i].g, 300.0f / kPi, 1e-3);
+}
+
+TEST(Gutter, FilledFromTheNearestBakedTexelOfTheChart) {
+  // A 6 x 4 rectangle at (2, 1) in a 10 x 6 atlas; two baked texels.
+  const int W = 10, w = 6, h = 4, x0 = 2, y0 = 1;
+  std::vector<uint8_t> atlas(W * 6 * 3, 7);  // 7: background, must stay outside the rectangle
+  std::vector<uint8_t> filled(w * h, 0);
+  auto px = [&](int x, int y) { return &atlas[(size_t(y) * W + x) * 3]; };
+  filled[0 * w + 0] = 1; px(x0 + 0, y0 + 0)[0] = 100;
+  filled[3 * w + 5] = 1; px(x0 + 5, y0 + 3)[0] = 200;
+  fill_gutter(atlas.data(), W, x0, y0, w, h, filled);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      int d_a = x * x + y * y, d_b = (x - 5) * (x - 5) + (y - 3) * (y - 3);
+      uint8_t want = d_a <= d_b ? 100 : 200;  // ties go to the seed first in raster order
+      EXPECT_EQ(px(x0 + x, y0 + y)[0], want) << x << "," << y;
+    }
+  for (int y = 0; y < 6; ++y)
+    for (int x = 0; x < W; ++x)
+      if (x < x0 || x >= x0 + w || y < y0 || y >= y0 + h) EXPECT_EQ(px(x, y)[0], 7) << "outside the rectangle";
 }
