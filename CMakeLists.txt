@@ -51,7 +51,6 @@ add_library(lumitex_engine STATIC
   exporter/charts.cpp
   exporter/density.cpp
   exporter/pack.cpp
-  exporter/raster.cpp
   exporter/shading.cpp
   exporter/texture.cpp
   exporter/tonemap.cpp

@@ -202,9 +202,8 @@ uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const Display
       if (v.r > 1.0f || v.g > 1.0f || v.b > 1.0f) ++clipped;
       for (int k = 0; k < 3; ++k) d[k] = m.encoder.encode(v[k], ax, ay);
     }
-  std::vector<uint8_t> filled(tx.state.size());
-  for (size_t i = 0; i < filled.size(); ++i) filled[i] = tx.state[i] != kEmpty;
-  fill_gutter(atlas, atlas_size, c.x, c.y, tx.width, tx.height, filled);
+  // kEmpty is 0, so the texel states are the gutter fill's "baked" mask as they are.
+  fill_gutter(atlas, atlas_size, c.x, c.y, tx.width, tx.height, tx.state);
   return clipped;
 }
 

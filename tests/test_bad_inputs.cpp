@@ -66,7 +66,6 @@ std::string with_texture(GltfDoc& d, const std::string& uri) {
 }
 
 std::vector<BadCase> catalogue() {
-  const std::string in = "in.gltf";
   return {
       {"empty file", [](const std::string& d) { write(d + "/in.gltf", ""); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "empty"}},
       {"truncated glb", [](const std::string& d) { std::string b = glb_bytes(); write(d + "/in.glb", b.substr(0, b.size() / 2)); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb", "cannot be read as glTF"}},
@@ -98,7 +97,7 @@ std::vector<BadCase> catalogue() {
       {"image that is not an image", [](const std::string& d) { write(d + "/tiles.png", "hello"); GltfDoc g; with_texture(g, "tiles.png"); return save(g, d); }, 1, {"tiles.png", "not a PNG, JPEG or WebP"}},
       {"URI escaping the input's folder", [](const std::string& d) { GltfDoc g; with_texture(g, "../secret.png"); return save(g, d); }, 1, {"images[0] uri '../secret.png'", "leaves the input's folder"}},
       {"absolute path URI", [](const std::string& d) { GltfDoc g; with_texture(g, "/etc/passwd"); return save(g, d); }, 1, {"images[0] uri '/etc/passwd'", "absolute path"}},
-      {"URL", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); json j = g.j; g.save(d + "/in.gltf"); json f = json::parse(std::ifstream(d + "/in.gltf")); f["buffers"][0]["uri"] = "http://example.com/scene.bin"; std::ofstream(d + "/in.gltf") << f.dump(); return d + "/in.gltf -o " + d + "/out"; }, 1, {"buffers[0] uri 'http://example.com/scene.bin'", "URL"}},
+      {"URL", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); g.save(d + "/in.gltf"); json f = json::parse(std::ifstream(d + "/in.gltf")); f["buffers"][0]["uri"] = "http://example.com/scene.bin"; std::ofstream(d + "/in.gltf") << f.dump(); return d + "/in.gltf -o " + d + "/out"; }, 1, {"buffers[0] uri 'http://example.com/scene.bin'", "URL"}},
       {"missing buffer file", [](const std::string& d) { GltfDoc g; test::add_quad(g, "q", 100.0f); g.save(d + "/in.gltf"); json f = json::parse(std::ifstream(d + "/in.gltf")); f["buffers"][0]["uri"] = "scene.bin"; std::ofstream(d + "/in.gltf") << f.dump(); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "scene.bin"}},
       {"mesh used by two nodes", [](const std::string& d) { GltfDoc g; int m = test::add_quad(g, "shared", 100.0f); g.node("copy", m); return save(g, d); }, 1, {"mesh 'shared'", "used by nodes 0 and 1"}},
       {"zero triangles", [](const std::string& d) { GltfDoc g; g.mesh("dots", quad(g), -1, -1, 0); return save(g, d); }, 1, {"no triangles"}},

@@ -299,7 +299,6 @@ TEST(Examples, FalseColorOfIlluminanceShowsTheBands) {
   ASSERT_TRUE(sc.ok());
   ExportSettings st;
   st.false_color = FalseColorQuantity::Illuminance;
-  StatusOr<FalseColorTable> t = FalseColorTable();
   st.false_color_table.lower = {0, 100, 1000};
   st.false_color_table.colors = {{0, 0, 255}, {0, 255, 0}, {255, 0, 0}};
   InMemory m = bake(sc.value(), st);

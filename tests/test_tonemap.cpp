@@ -86,7 +86,6 @@ TEST(ToneMap, LinearAndAcesSaturation) {
 TEST(ToneMap, ParametersFromAKnownDistribution) {
   // Two 1 m^2 quads: 10 nits and 1000 nits (white, E = L * pi). The
   // area-weighted log-average is then sqrt(10 * 1000) = 100 nits.
-  test::GltfDoc d;
   Scene s;
   s.source = "test";
   s.materials.push_back(Material());

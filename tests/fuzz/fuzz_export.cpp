@@ -1,20 +1,10 @@
 // libFuzzer target: reader and the whole bake on small atlases (64 texels,
 // densities capped), atlases discarded. Build: scripts/fuzz.sh.
-#include <cstdint>
-#include <filesystem>
-
 #include "exporter/pipeline.h"
-#include "formats/gltf_reader.h"
+#include "tests/fuzz/fuzz_common.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const std::string dir = [] {
-    auto d = std::filesystem::temp_directory_path() / "lumitex_fuzz_empty";
-    std::filesystem::create_directories(d);
-    return d.string();
-  }();
-  lumitex::ReadOptions opt;
-  opt.max_memory_bytes = uint64_t(256) << 20;
-  lumitex::StatusOr<lumitex::Scene> s = lumitex::read_gltf_memory(data, size, "fuzz-input", dir, opt);
+  lumitex::StatusOr<lumitex::Scene> s = lumitex::fuzz::read(data, size);
   if (!s.ok() || s.value().triangle_count() > 20000) return 0;
   lumitex::ExportSettings st;
   st.pack.atlas_size = 64;
