@@ -79,13 +79,23 @@ add_library(lumitex_formats STATIC
   formats/writer_common.cpp
   formats/gltf_writer.cpp
   formats/vrml_writer.cpp
-  formats/baseline_writer.cpp)
+  formats/baseline_writer.cpp
+  formats/tonemap_job.cpp)
 target_include_directories(lumitex_formats PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(lumitex_formats SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(lumitex_formats PUBLIC lumitex_engine
   PRIVATE PkgConfig::OIIO draco::draco nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_options(lumitex_formats PRIVATE ${LUMITEX_WARNINGS})
 set_source_files_properties(formats/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
+
+# libextern_draco.so: the Draco decoding interface Blender's glTF importer
+# loads with ctypes (Debian's Blender ships without one). Only the importer's
+# functions are exported; scripts/blender/render.py points
+# BLENDER_EXTERN_DRACO_LIBRARY_PATH at the built file.
+add_library(extern_draco SHARED formats/extern_draco.cpp)
+target_link_libraries(extern_draco PRIVATE draco::draco)
+set_target_properties(extern_draco PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_compile_options(extern_draco PRIVATE ${LUMITEX_WARNINGS})
 
 # The thin CLI: options (a library, so tests parse command lines too) and main.
 add_library(lumitex_cli STATIC exporter/cli/options.cpp)

@@ -192,19 +192,27 @@ uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const Display
       size_t i = size_t(y) * tx.width + x;
       if (tx.state[i] == kEmpty) continue;
       int ax = c.x + x, ay = c.y + y;
-      uint8_t* d = atlas + (size_t(ay) * atlas_size + ax) * 3;
-      if (m.false_color) {
-        const glm::u8vec3& col = m.table.colors[m.table.band_of(luminance_y(tx.value[i]))];
-        d[0] = col.r; d[1] = col.g; d[2] = col.b;
-        continue;
-      }
-      glm::vec3 v = m.tone.map(tx.value[i]);
-      if (v.r > 1.0f || v.g > 1.0f || v.b > 1.0f) ++clipped;
-      for (int k = 0; k < 3; ++k) d[k] = m.encoder.encode(v[k], ax, ay);
+      if (map_display_value(m, tx.value[i], ax, ay, atlas + (size_t(ay) * atlas_size + ax) * 3)) ++clipped;
     }
   // kEmpty is 0, so the texel states are the gutter fill's "baked" mask as they are.
   fill_gutter(atlas, atlas_size, c.x, c.y, tx.width, tx.height, tx.state);
   return clipped;
+}
+
+RgbImage map_display_image(const std::vector<glm::vec3>& values, int width, int height, const DisplayMapping& m,
+                           uint64_t* clipped) {
+  RgbImage img;
+  img.width = width;
+  img.height = height;
+  img.pixels.assign(size_t(width) * size_t(height) * 3, 0);
+  uint64_t n = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const size_t i = size_t(y) * size_t(width) + size_t(x);
+      if (map_display_value(m, values[i], x, y, &img.pixels[i * 3])) ++n;
+    }
+  if (clipped) *clipped = n;
+  return img;
 }
 
 }  // namespace lumitex

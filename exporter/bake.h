@@ -40,6 +40,26 @@ struct DisplayMapping {
   SrgbEncoder encoder;
 };
 
+// One value (nits, or lux for false colour of illuminance) to 8-bit sRGB at
+// display pixel (px, py), the dither's position. Returns whether it clipped.
+// The atlases and `lumitex tonemap` both map through this, so a path-traced
+// reference and the textures agree bit for bit on equal input.
+inline bool map_display_value(const DisplayMapping& m, const glm::vec3& value, int px, int py, uint8_t* rgb) {
+  if (m.false_color) {
+    const glm::u8vec3& col = m.table.colors[m.table.band_of(luminance_y(value))];
+    rgb[0] = col.r; rgb[1] = col.g; rgb[2] = col.b;
+    return false;
+  }
+  glm::vec3 v = m.tone.map(value);
+  for (int k = 0; k < 3; ++k) rgb[k] = m.encoder.encode(v[k], px, py);
+  return v.r > 1.0f || v.g > 1.0f || v.b > 1.0f;
+}
+
+// A whole image of values (row-major, top row first) mapped pixel by pixel;
+// `clipped` (optional) receives the number of clipped pixels.
+RgbImage map_display_image(const std::vector<glm::vec3>& values, int width, int height, const DisplayMapping& mapping,
+                           uint64_t* clipped = nullptr);
+
 // Writes the chart's texels into the atlas (3 bytes per texel, row stride
 // atlas_size) at the chart's rectangle and fills its gutter; returns the number
 // of baked texels whose display value clipped.

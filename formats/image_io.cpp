@@ -121,4 +121,26 @@ StatusOr<RgbImage> read_image_rgb8(const std::string& path) {
   return img;
 }
 
+StatusOr<FloatRgbImage> read_image_rgb_float(const std::string& path, uint64_t max_pixels) {
+  auto in = ImageInput::open(path);
+  if (!in) return Status::error(path + ": cannot open image (" + OIIO::geterror() + ")");
+  const ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) return Status::error(path + ": image has no pixels");
+  if (uint64_t(spec.width) * uint64_t(spec.height) > max_pixels)
+    return Status::error(path + ": image is " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                         ", more than " + std::to_string(max_pixels) + " pixels");
+  const int nc = spec.nchannels;
+  std::vector<float> px(size_t(spec.width) * spec.height * nc);
+  if (!in->read_image(0, 0, 0, nc, TypeDesc::FLOAT, px.data()))
+    return Status::error(path + ": cannot read image: " + in->geterror());
+  FloatRgbImage img;
+  img.width = spec.width;
+  img.height = spec.height;
+  img.pixels.resize(size_t(spec.width) * spec.height);
+  const int colour = nc >= 3 ? 3 : 1;
+  for (size_t i = 0; i < img.pixels.size(); ++i)
+    for (int c = 0; c < 3; ++c) img.pixels[i][c] = px[i * nc + (colour == 3 ? c : 0)];
+  return img;
+}
+
 }  // namespace lumitex

@@ -46,4 +46,13 @@ Status write_png_rgb(const std::string& path, int width, int height, const uint8
 // Reads an image file as 8-bit RGB (tests and tools).
 StatusOr<RgbImage> read_image_rgb8(const std::string& path);
 
+// Reads a (typically high dynamic range: EXR, HDR, float TIFF) image file as
+// linear RGB float, row-major, top row first; grey images are spread to RGB and
+// alpha is dropped. Refuses images above `max_pixels`.
+struct FloatRgbImage {
+  int width = 0, height = 0;
+  std::vector<glm::vec3> pixels;
+};
+StatusOr<FloatRgbImage> read_image_rgb_float(const std::string& path, uint64_t max_pixels = uint64_t(1) << 28);
+
 }  // namespace lumitex

@@ -1,5 +1,9 @@
 #include "formats/report_json.h"
 
+#include <cmath>
+#include <fstream>
+#include <limits>
+
 #include <nlohmann/json.hpp>
 
 namespace lumitex {
@@ -63,8 +67,9 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
   ordered_json tone = {{"operator", to_string(t.op)}, {"log_average_nits", t.log_average_nits}};
   switch (t.op) {
     case ToneOperator::Reinhard: tone["key"] = t.key; tone["white_nits"] = t.white_nits; tone["scale_per_nit"] = t.scale; break;
-    case ToneOperator::Ward: tone["display_max_nits"] = t.display_max_nits; tone["scale_factor"] = t.ward_sf; break;
-    case ToneOperator::Linear: case ToneOperator::Aces: tone["exposure_per_nit"] = t.scale; break;
+    case ToneOperator::Ward: tone["display_max_nits"] = t.display_max_nits; tone["scale_factor"] = t.ward_sf;
+                             tone["scale_per_nit"] = t.scale; break;
+    case ToneOperator::Linear: case ToneOperator::Aces: tone["exposure_per_nit"] = t.scale; tone["scale_per_nit"] = t.scale; break;
   }
   tone["output"] = "display-linear, sRGB transfer curve, 8 bits, 8x8 ordered dither";
   j["tone_mapping"] = tone;
@@ -96,6 +101,48 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
   for (const auto& kv : r.timings_s) tm[kv.first] = kv.second;
   j["timings_s"] = tm;
   return j.dump(2) + "\n";
+}
+
+StatusOr<DisplayMapping> display_mapping_from_report(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::error(path + ": cannot open the report");
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return Status::error(path + ": not a JSON report");
+  auto bad = [&](const std::string& what) { return Status::error(path + ": " + what + " (is this a lumitex report?)"); };
+  DisplayMapping m;
+  if (j.contains("false_color")) {
+    const nlohmann::json& fc = j["false_color"];
+    if (!fc.contains("bands") || !fc["bands"].is_array() || fc["bands"].empty()) return bad("false_color.bands missing");
+    if (fc.value("quantity", "") != "luminance")
+      return bad("false colour of " + fc.value("quantity", std::string("?")) +
+                 " cannot be applied to an image (an image holds luminance only)");
+    for (const auto& band : fc["bands"]) {
+      if (!band.contains("from") || !band["from"].is_number() || !band.contains("rgb") || band["rgb"].size() != 3)
+        return bad("false_color.bands has a malformed band");
+      m.table.lower.push_back(band["from"].get<double>());
+      m.table.colors.push_back(glm::u8vec3(band["rgb"][0].get<int>(), band["rgb"][1].get<int>(), band["rgb"][2].get<int>()));
+    }
+    m.false_color = true;
+    return m;
+  }
+  if (!j.contains("tone_mapping") || !j["tone_mapping"].is_object()) return bad("no tone_mapping section");
+  const nlohmann::json& t = j["tone_mapping"];
+  if (!t.contains("operator") || !t["operator"].is_string() || !parse_tone_operator(t["operator"].get<std::string>(), &m.tone.op))
+    return bad("tone_mapping.operator missing or unknown");
+  if (!t.contains("scale_per_nit") || !t["scale_per_nit"].is_number() || !(t["scale_per_nit"].get<double>() > 0))
+    return bad("tone_mapping.scale_per_nit missing or not positive");
+  m.tone.scale = t["scale_per_nit"].get<double>();
+  if (t.contains("log_average_nits") && t["log_average_nits"].is_number()) m.tone.log_average_nits = t["log_average_nits"].get<double>();
+  if (t.contains("key") && t["key"].is_number()) m.tone.key = t["key"].get<double>();
+  if (t.contains("display_max_nits") && t["display_max_nits"].is_number()) m.tone.display_max_nits = t["display_max_nits"].get<double>();
+  if (t.contains("scale_factor") && t["scale_factor"].is_number()) m.tone.ward_sf = t["scale_factor"].get<double>();
+  if (m.tone.op == ToneOperator::Reinhard) {
+    if (!t.contains("white_nits")) return bad("tone_mapping.white_nits missing");
+    // JSON has no infinity: a disabled white point is written as null.
+    m.tone.white_nits = t["white_nits"].is_number() ? t["white_nits"].get<double>() : std::numeric_limits<double>::infinity();
+    if (!(m.tone.white_nits > 0)) return bad("tone_mapping.white_nits not positive");
+  }
+  return m;
 }
 
 }  // namespace lumitex

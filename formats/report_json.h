@@ -2,7 +2,9 @@
 #pragma once
 #include <string>
 
+#include "exporter/bake.h"
 #include "exporter/pipeline.h"
+#include "exporter/status.h"
 #include "formats/baseline_writer.h"
 #include "formats/gltf_writer.h"
 #include "formats/vrml_writer.h"
@@ -24,5 +26,10 @@ struct ReportFiles {
 
 // The whole report as a JSON document (pretty-printed, keys in a fixed order).
 std::string report_to_json(const BakedScene& baked, const ExportSettings& settings, const ReportFiles& files);
+
+// The display mapping an export used, read back from its report: the tone
+// mapper's resolved parameters, or the false-colour bands. The error names the
+// report and the missing or malformed field.
+StatusOr<DisplayMapping> display_mapping_from_report(const std::string& report_path);
 
 }  // namespace lumitex

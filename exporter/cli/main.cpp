@@ -10,6 +10,7 @@
 #include "exporter/cli/options.h"
 #include "formats/export_job.h"
 #include "formats/output_dir.h"
+#include "formats/tonemap_job.h"
 
 namespace {
 
@@ -46,6 +47,21 @@ int main(int argc, char** argv) {
   handle_interrupts();
   if (o.help) { std::cout << help_text(); return kExitOk; }
   if (o.version) { std::cout << "lumitex 0.1.0\n"; return kExitOk; }
+
+  if (o.command == "tonemap") {
+    TonemapJob tj;
+    tj.input = o.input;
+    tj.like_report = o.like_report;
+    tj.output = o.output;
+    tj.scale = o.tonemap_scale;
+    if (!o.quiet) tj.log = [](const std::string& line) { std::cerr << "lumitex: wrote " << line << "\n"; };
+    TonemapOutcome t = run_tonemap(tj);
+    if (!t.status.ok()) {
+      std::cerr << "lumitex: error: " << t.status.message() << "\n";
+      return t.output_failure ? kExitOutput : kExitInput;
+    }
+    return kExitOk;
+  }
 
   ExportJob job;
   job.input = o.input;

@@ -134,7 +134,11 @@ std::string help_text() {
        "  <stem>.wrl             VRML97 (.wrz with --gzip)\n"
        "  <stem>.glb             glTF 2.0, unlit, Draco-compressed (.gltf + .bin with --gltf-separate)\n"
        "  <stem>.report.json     what was done and measured\n"
-       "  <stem>_legend.png      with --false-color; <stem>.vertexcolor.glb with --baseline\n\noptions:\n";
+       "  <stem>_legend.png      with --false-color; <stem>.vertexcolor.glb with --baseline\n\n"
+       "       lumitex tonemap IMAGE.exr --like OUTDIR/<stem>.report.json -o IMAGE.png [--scale NITS]\n\n"
+       "Maps a linear image (a path-traced reference) to 8-bit sRGB with exactly the tone\n"
+       "mapping (or false colour) that export used; --scale gives nits per image unit\n"
+       "(default 1; 683 for a Cycles render in Blender's watt units).\n\noptions of export:\n";
   for (const Option& op : options()) {
     std::string head = std::string("  ") + op.name + (op.arg ? std::string(" ") + op.arg : "");
     o << head;
@@ -151,7 +155,41 @@ std::string help_text() {
   return o.str();
 }
 
+namespace {
+
+StatusOr<CliOptions> parse_tonemap_command(int argc, const char* const* argv) {
+  CliOptions o;
+  o.command = "tonemap";
+  std::vector<std::string> positional;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string* out) -> Status {
+      if (i + 1 >= argc) return Status::error(a + " needs a value");
+      *out = argv[++i];
+      return Status();
+    };
+    if (a == "--like") { LUMITEX_RETURN_IF_ERROR(value(&o.like_report)); }
+    else if (a == "-o" || a == "--output") { LUMITEX_RETURN_IF_ERROR(value(&o.output)); }
+    else if (a == "--scale") {
+      std::string v;
+      LUMITEX_RETURN_IF_ERROR(value(&v));
+      LUMITEX_RETURN_IF_ERROR(number("--scale", v, 1e-30, 1e30, &o.tonemap_scale));
+    } else if (a == "--quiet" || a == "-q") { o.quiet = true; }
+    else if (a == "--help" || a == "-h") { o.help = true; return o; }
+    else if (a.size() > 1 && a[0] == '-') return Status::error("unknown option " + a + " for tonemap (it takes --like, -o, --scale, --quiet)");
+    else positional.push_back(a);
+  }
+  if (positional.size() != 1) return Status::error("tonemap takes exactly one input image");
+  o.input = positional[0];
+  if (o.like_report.empty()) return Status::error("tonemap needs --like OUTDIR/<stem>.report.json");
+  if (o.output.empty()) return Status::error("tonemap needs an output image: -o IMAGE.png");
+  return o;
+}
+
+}  // namespace
+
 StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
+  if (argc >= 2 && std::string(argv[1]) == "tonemap") return parse_tonemap_command(argc, argv);
   CliOptions o;
   std::vector<std::string> positional;
   for (int i = 1; i < argc; ++i) {
@@ -180,7 +218,7 @@ StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
   if (o.help || o.version) return o;
   if (positional.empty()) return Status::error("no command (try: lumitex export IN.gltf -o OUTDIR)");
   o.command = positional[0];
-  if (o.command != "export") return Status::error("unknown command '" + o.command + "' (the command is: export)");
+  if (o.command != "export") return Status::error("unknown command '" + o.command + "' (the commands are: export, tonemap)");
   if (positional.size() != 2) return Status::error("export takes exactly one input file");
   o.input = positional[1];
   if (o.output.empty()) return Status::error("export needs an output folder: -o DIR");

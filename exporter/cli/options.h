@@ -10,7 +10,7 @@
 namespace lumitex {
 
 struct CliOptions {
-  std::string command;  // "export"
+  std::string command;  // "export" or "tonemap"
   std::string input, output;
   ExportSettings settings;
   std::string false_color_table_path;
@@ -25,6 +25,9 @@ struct CliOptions {
   bool allow_outside_uris = false;
   double max_memory_gib = 8.0;
   bool quiet = false;
+  // lumitex tonemap HDR --like REPORT -o PNG [--scale NITS_PER_UNIT]
+  std::string like_report;
+  double tonemap_scale = 1.0;
   bool help = false, version = false;
 };
 
