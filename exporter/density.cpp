@@ -77,6 +77,10 @@ TriangleNeed triangle_need(const Scene& s, const SurfaceTriangle& t, int side, b
 
 }  // namespace
 
+// Below this many texels a chart is not split for detail: the seam and its
+// gutter would cost more than they save.
+constexpr double kMinSplitTexels = 64.0 * 64.0;
+
 void choose_densities(const Scene& scene, const Surface& surface, const DensitySettings& st, bool illum,
                       const DisplayScalar& display, std::vector<Chart>& charts, DensityStats* stats) {
   const int usable = st.atlas_size - 2 * st.gutter;
@@ -88,14 +92,38 @@ void choose_densities(const Scene& scene, const Surface& surface, const DensityS
     Chart c = std::move(pending[i]);
     if (c.wanted_texels_per_metre <= 0.0) {
       double tex = 0.0, detail = 0.0;
+      // Texels the chart would need if each triangle had its own density, against
+      // what one density for the whole chart (the maximum) costs.
+      double own_cost = 0.0, area = 0.0;
       for (uint32_t t : c.triangles) {
         TriangleNeed n = triangle_need(scene, surface.triangles[t], c.side, illum, display, st.tolerance);
         tex = std::max(tex, n.texture);
         detail = std::max(detail, n.detail);
+        glm::dvec3 p[3];
+        triangle_positions(scene, surface.triangles[t], p);
+        double a = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+        double d = std::min(std::max({n.texture, n.detail, st.min_texels_per_metre}), st.max_texels_per_metre);
+        own_cost += a * d * d;
+        area += a;
       }
       c.texture_texels_per_metre = tex;
       c.detail_texels_per_metre = detail;
       c.wanted_texels_per_metre = std::max({tex, detail, st.min_texels_per_metre, 1e-9});
+      // Resolution where the detail is: a generated chart whose need is
+      // concentrated in part of it (a light's spot edge on a large floor) is split
+      // in two and each half judged again, while that saves at least half the
+      // texels and the chart is worth a seam (more than kMinSplitTexels).
+      const double dmax = std::min(c.wanted_texels_per_metre, st.max_texels_per_metre);
+      const double whole_cost = area * dmax * dmax;
+      if (!c.from_uv1 && c.triangles.size() > 1 && whole_cost > kMinSplitTexels && own_cost < 0.5 * whole_cost) {
+        Chart a, b;
+        if (split_chart(c, &a, &b)) {
+          pending.push_back(std::move(a));
+          pending.push_back(std::move(b));
+          if (stats) ++stats->split_for_detail;
+          continue;
+        }
+      }
     }
     double d = c.wanted_texels_per_metre;
     c.clamps = 0;

@@ -7,7 +7,9 @@
 //    and along every edge the tone curve's bend (display value at the midpoint
 //    against the mean of the ends, delta) is resolved when h <= edge * sqrt(tol/delta);
 //  - a chart whose display value is constant (and untextured) collapses to one texel.
-// User bounds clamp it; a chart that does not fit an atlas is split.
+// A generated chart whose need is concentrated in part of it is split so the
+// rest gets a lower density. User bounds clamp it; a chart that does not fit an
+// atlas is split.
 #pragma once
 #include <functional>
 #include <vector>
@@ -27,6 +29,7 @@ struct DensitySettings {
 
 struct DensityStats {
   size_t clamped_to_maximum = 0, clamped_to_atlas = 0, split_to_fit = 0, collapsed = 0;
+  size_t split_for_detail = 0;  // charts split because their need was concentrated in part of them
 };
 
 // `display(y)` maps a luminance (or illuminance, for false colour) to the display

@@ -149,6 +149,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   choose_densities(scene, surface, ds, illum, display, charts, &dstats);
   rep.charts = charts.size();
   rep.charts_split_to_fit = dstats.split_to_fit;
+  rep.charts_split_for_detail = dstats.split_for_detail;
   rep.charts_collapsed = dstats.collapsed;
   rep.clamped_to_maximum = dstats.clamped_to_maximum;
   rep.clamped_to_atlas = dstats.clamped_to_atlas;

@@ -19,6 +19,7 @@ struct Report {
   size_t output_triangles = 0, output_vertices = 0;
   size_t charts = 0, charts_from_uv1 = 0, charts_generated = 0, charts_back = 0;
   size_t charts_split_to_fit = 0, chart_overlap_splits = 0, charts_collapsed = 0;
+  size_t charts_split_for_detail = 0;
   size_t clamped_to_maximum = 0, clamped_to_atlas = 0;
   DensitySummary density, wanted_density;
   std::vector<int> atlas_sizes;

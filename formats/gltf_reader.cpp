@@ -21,6 +21,25 @@ namespace lumitex {
 
 namespace {
 
+// KHR_materials_specular with a zero specularFactor or a black
+// specularColorFactor switches the specular lobe off (Blender writes the
+// latter for Specular 0): that material is diffuse.
+bool has_specular_extension(const tinygltf::Material& g) {
+  auto it = g.extensions.find("KHR_materials_specular");
+  if (it == g.extensions.end()) return false;
+  const tinygltf::Value& v = it->second;
+  if (v.Has("specularFactor") && v.Get("specularFactor").IsNumber() && v.Get("specularFactor").GetNumberAsDouble() == 0.0)
+    return false;
+  if (v.Has("specularColorFactor") && v.Get("specularColorFactor").IsArray()) {
+    const tinygltf::Value& c = v.Get("specularColorFactor");
+    bool black = c.ArrayLen() == 3;
+    for (size_t i = 0; i < c.ArrayLen(); ++i)
+      black = black && c.Get(int(i)).IsNumber() && c.Get(int(i)).GetNumberAsDouble() == 0.0;
+    if (black) return false;
+  }
+  return true;
+}
+
 // tinygltf hands every image's bytes here; decoding happens later, with OpenImageIO.
 bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
                       const unsigned char* bytes, int size, void*) {
@@ -150,7 +169,7 @@ struct Reader {
     LUMITEX_RETURN_IF_ERROR(texture_info(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord, true,
                                          where + " baseColorTexture", &m->color_texture));
     bool specular = pbr.metallicFactor > 0.0 || pbr.metallicRoughnessTexture.index >= 0 ||
-                    g.extensions.count("KHR_materials_specular") || g.extensions.count("KHR_materials_clearcoat");
+                    has_specular_extension(g) || g.extensions.count("KHR_materials_clearcoat");
     if (specular)
       scene.warnings.push_back(where + " is metallic or specular; lumitex models diffuse light only and treats it as diffuse");
     m->ktd = 0.0f;

@@ -21,7 +21,7 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
   j["output_vertices"] = r.output_vertices;
   j["degenerate_triangles"] = {{"in_space", r.degenerate_in_space}, {"in_uv", r.degenerate_in_uv}};
   j["charts"] = {{"total", r.charts}, {"from_texcoord_1", r.charts_from_uv1}, {"generated", r.charts_generated},
-                 {"back_sides", r.charts_back}, {"split_to_fit_atlas", r.charts_split_to_fit},
+                 {"back_sides", r.charts_back}, {"split_to_fit_atlas", r.charts_split_to_fit}, {"split_for_detail", r.charts_split_for_detail},
                  {"growth_stopped_by_overlap", r.chart_overlap_splits}, {"collapsed_to_one_texel", r.charts_collapsed}};
   j["texel_density_texels_per_metre"] = {
       {"chosen", {{"min", r.density.min}, {"median", r.density.median}, {"max", r.density.max}}},

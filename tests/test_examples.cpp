@@ -74,6 +74,7 @@ struct TexelSample {
   glm::vec2 uv0;
   glm::vec3 e_front, e_back;  // the illumination map interpolated
   uint32_t prim;
+  double area_m2;             // surface area one texel covers (densities differ per chart)
 };
 
 // Visits texel centres well inside each output triangle of the given node.
@@ -95,6 +96,9 @@ void for_each_inner_texel(const Scene& s, const InMemory& m, const std::string& 
       }
       glm::dvec2 lo = glm::min(q[0], glm::min(q[1], q[2])), hi = glm::max(q[0], glm::max(q[1], q[2]));
       double D = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x);
+      const glm::dvec3 p0 = pr.positions_m[pr.indices[3 * st.index]], p1 = pr.positions_m[pr.indices[3 * st.index + 1]],
+                       p2 = pr.positions_m[pr.indices[3 * st.index + 2]];
+      const double texel_area = 0.5 * glm::length(glm::cross(p1 - p0, p2 - p0)) / (0.5 * std::fabs(D));
       for (int y = int(lo.y); y <= int(hi.y); ++y)
         for (int x = int(lo.x); x <= int(hi.x); ++x) {
           glm::dvec2 c(x + 0.5, y + 0.5);
@@ -103,7 +107,7 @@ void for_each_inner_texel(const Scene& s, const InMemory& m, const std::string& 
           double b0 = 1 - b1 - b2;
           if (b0 < 0.02 || b1 < 0.02 || b2 < 0.02) continue;
           TexelSample ts;
-          ts.atlas = op.atlas; ts.x = x; ts.y = y; ts.prim = st.prim;
+          ts.atlas = op.atlas; ts.x = x; ts.y = y; ts.prim = st.prim; ts.area_m2 = texel_area;
           double w[3] = {b0, b1, b2};
           ts.world = glm::dvec3(0.0);
           ts.uv0 = glm::vec2(0.0f);
@@ -184,7 +188,7 @@ TEST(Examples, SpotRoomAtlasMatchesAnalyticLuminance) {
   const glm::vec3 light_lin = lin(light), dark_lin = lin(dark);
 
   size_t n = 0, white_expected = 0, white_ok = 0, pattern_in_spot = 0;
-  double max_imap_err = 0, sum_analytic_err = 0;
+  double max_imap_err = 0, sum_analytic_err = 0, sum_area = 0;
   double sum_light = 0, sum_dark = 0;
   size_t n_light = 0, n_dark = 0;
   for_each_inner_texel(s, m, "floor", 0, [&](const TexelSample& t) {
@@ -201,7 +205,9 @@ TEST(Examples, SpotRoomAtlasMatchesAnalyticLuminance) {
     double e = lights.illuminance(t.world, {0, 1, 0});
     glm::vec3 nits = color * float(e / M_PI);
     glm::vec3 wa = expected_8bit(tm, nits);
-    for (int c = 0; c < 3; ++c) sum_analytic_err += std::fabs(double(got[c]) - wa[c]) / 3;
+    // Area-weighted: charts differ in density, so texels differ in the area they show.
+    for (int c = 0; c < 3; ++c) sum_analytic_err += t.area_m2 * std::fabs(double(got[c]) - wa[c]) / 3;
+    sum_area += t.area_m2;
     ++n;
     glm::vec3 d = tm.map(nits), di = tm.map(color * t.e_front / float(M_PI));
     // Reinhard keeps the chromaticity, so a channel reaches display white on its
@@ -221,7 +227,7 @@ TEST(Examples, SpotRoomAtlasMatchesAnalyticLuminance) {
   EXPECT_LE(max_imap_err, 1.5) << "against the illumination map";
   // The illumination map is linear between vertices 0.1 m apart; that is the
   // error the input itself carries (measured 1.51 levels on average).
-  EXPECT_LT(sum_analytic_err / n, 2.0) << "mean 8-bit error against the analytic light";
+  EXPECT_LT(sum_analytic_err / sum_area, 2.0) << "area-weighted mean 8-bit error against the analytic light";
   EXPECT_GT(white_expected, 1000u) << "the spot saturates";
   EXPECT_EQ(white_ok, white_expected) << "white where the operator says display white";
   EXPECT_GT(pattern_in_spot, 1000u) << "dark squares inside the spot stay below white";
@@ -229,7 +235,7 @@ TEST(Examples, SpotRoomAtlasMatchesAnalyticLuminance) {
   ASSERT_GT(n_dark, 1000u);
   EXPECT_GT(sum_light / n_light - sum_dark / n_dark, 30.0) << "the tiles show where nothing saturates";
   std::printf("spot_room: %zu texels checked; max error vs i-map %.2f levels; mean vs analytic %.3f levels\n", n,
-              max_imap_err, sum_analytic_err / n);
+              max_imap_err, sum_analytic_err / sum_area);
 }
 
 TEST(Examples, LitPanelBothSidesFollowTheFormula) {

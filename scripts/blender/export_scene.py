@@ -1,0 +1,341 @@
+"""Export a Blender scene as a lumitex input: glTF 2.0 whose vertices carry
+Cycles-baked illuminance in lux.
+
+    blender -b SCENE.blend -P scripts/blender/export_scene.py -- OUT.gltf \
+        [--samples N] [--max-edge METRES] [--bounces N] [--threads N]
+
+For every renderable mesh: modifiers applied, refined until no edge is longer
+than --max-edge (so the illumination map can resolve the light), triangulated;
+then Cycles bakes diffuse DIRECT + INDIRECT light (no COLOR) per face corner,
+once with the normals as they are (the front side) and once flipped (the back
+side), converted to lux (lumitex_blender.py) and stored as the corner attributes
+ILLUMINANCE_FRONT / ILLUMINANCE_BACK, which Blender's glTF exporter writes as
+_ILLUMINANCE_FRONT / _ILLUMINANCE_BACK. Materials go out through the exporter
+(base colour and its image, emission) and are then completed for lumitex:
+emission strength into nits, transmission into extras.lumitex.ktd/kd. The .blend
+on disk is never modified.
+"""
+import json
+import math
+import os
+import sys
+import time
+
+import bpy
+import bmesh
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import lumitex_blender as lb  # noqa: E402
+
+USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
+         "[--samples N] [--max-edge METRES] [--bounces N] [--threads N]")
+
+
+def parse(args):
+    opts = {"out": None, "samples": 128, "max_edge": 0.1, "bounces": 4, "threads": 0}
+    i = 0
+    while i < len(args):
+        a = args[i]
+        if a in ("--samples", "--max-edge", "--bounces", "--threads"):
+            if i + 1 >= len(args):
+                lb.fail("%s needs a value\n%s" % (a, USAGE), 2)
+            try:
+                v = float(args[i + 1])
+            except ValueError:
+                lb.fail("%s takes a number, not '%s'" % (a, args[i + 1]), 2)
+            key = a[2:].replace("-", "_")
+            if key == "max_edge":
+                if not (v > 0 and math.isfinite(v)):
+                    lb.fail("--max-edge takes a positive length in metres", 2)
+                opts[key] = v
+            else:
+                if v != int(v) or v < (0 if key in ("bounces", "threads") else 1):
+                    lb.fail("%s takes a whole number%s" % (a, "" if key != "samples" else " >= 1"), 2)
+                opts[key] = int(v)
+            i += 2
+        elif a.startswith("-"):
+            lb.fail("unknown option %s\n%s" % (a, USAGE), 2)
+        else:
+            if opts["out"] is not None:
+                lb.fail("one output file only\n" + USAGE, 2)
+            opts["out"] = a
+            i += 1
+    if opts["out"] is None:
+        lb.fail("no output file\n" + USAGE, 2)
+    if not opts["out"].endswith(".gltf"):
+        lb.fail("the output must be a .gltf file (written with its .bin and images beside it)", 2)
+    return opts
+
+
+def renderable_meshes(scene):
+    view_layer = bpy.context.view_layer
+    out = []
+    for ob in scene.objects:
+        if ob.type != 'MESH' or ob.hide_render or not ob.visible_get(view_layer=view_layer):
+            continue
+        out.append(ob)
+    return out
+
+
+def make_real_mesh(ob, depsgraph):
+    """Replaces the object's mesh by a single-user copy with its modifiers applied."""
+    evaluated = ob.evaluated_get(depsgraph)
+    mesh = bpy.data.meshes.new_from_object(evaluated, preserve_all_data_layers=True, depsgraph=depsgraph)
+    ob.modifiers.clear()
+    ob.data = mesh
+    return mesh
+
+
+def refine(mesh, matrix, max_edge):
+    """Splits every edge longer than max_edge (in world space) and triangulates;
+    returns the number of triangles."""
+    bm = bmesh.new()
+    bm.from_mesh(mesh)
+    bmesh.ops.triangulate(bm, faces=bm.faces[:])
+    for _ in range(64):
+        long_edges = [e for e in bm.edges
+                      if ((matrix @ e.verts[0].co) - (matrix @ e.verts[1].co)).length > max_edge]
+        if not long_edges:
+            break
+        bmesh.ops.subdivide_edges(bm, edges=long_edges, cuts=1, use_grid_fill=True)
+        bmesh.ops.triangulate(bm, faces=bm.faces[:])
+    for f in bm.faces:
+        f.smooth = False  # illuminance belongs to the flat face a corner is on
+    bm.to_mesh(mesh)
+    n = len(bm.faces)
+    bm.free()
+    mesh.update()
+    return n
+
+
+def flip_all(meshes):
+    for me in meshes:
+        bm = bmesh.new()
+        bm.from_mesh(me)
+        bmesh.ops.reverse_faces(bm, faces=bm.faces[:])
+        bm.to_mesh(me)
+        bm.free()
+        me.update()
+
+
+def bake_side(objects, name):
+    """Bakes diffuse DIRECT + INDIRECT (no COLOR) for all objects into a corner
+    colour attribute called `name`; returns {object name: flat list of RGB}."""
+    for ob in objects:
+        me = ob.data
+        if name in me.color_attributes:
+            me.color_attributes.remove(me.color_attributes[name])
+        ca = me.color_attributes.new(name, 'FLOAT_COLOR', 'CORNER')
+        me.color_attributes.active_color = ca
+    bpy.ops.object.select_all(action='DESELECT')
+    for ob in objects:
+        ob.select_set(True)
+    bpy.context.view_layer.objects.active = objects[0]
+    result = bpy.ops.object.bake(type='DIFFUSE', pass_filter={'DIRECT', 'INDIRECT'}, target='VERTEX_COLORS',
+                                 use_clear=True)
+    if 'FINISHED' not in result:
+        lb.fail("Cycles bake did not finish (%s)" % result)
+    out = {}
+    for ob in objects:
+        me = ob.data
+        ca = me.color_attributes[name]
+        rgba = [0.0] * (len(me.loops) * 4)
+        ca.data.foreach_get("color", rgba)
+        out[ob.name] = rgba
+        me.color_attributes.remove(ca)
+    return out
+
+
+def store_illuminance(ob, name, rgba):
+    """Stores baked values as a FLOAT_VECTOR corner attribute in lux. (Baked
+    with the faces reversed, they are stored before the faces are reversed
+    back: bmesh keeps corner data with its vertex when it reverses a face.)"""
+    me = ob.data
+    n = len(me.loops)
+    rgb = [0.0] * (n * 3)
+    worst = 0.0
+    for i in range(n):
+        for c in range(3):
+            v = rgba[i * 4 + c]
+            if not math.isfinite(v):
+                lb.fail("object %s: Cycles baked a non-finite value" % ob.name)
+            v = max(v, 0.0) * lb.LUX_PER_DIFFUSE_BAKE
+            rgb[i * 3 + c] = v
+            worst = max(worst, v)
+    if name in me.attributes:
+        me.attributes.remove(me.attributes[name])
+    attr = me.attributes.new(name, 'FLOAT_VECTOR', 'CORNER')
+    attr.data.foreach_set("vector", rgb)
+    return worst
+
+
+def back_lit_materials(objects, back):
+    """Names of the materials some of whose faces got light on their back side."""
+    lit = set()
+    for ob in objects:
+        me = ob.data
+        values = back[ob.name]
+        for poly in me.polygons:
+            s, k = poly.loop_start, poly.loop_total
+            if any(values[(s + j) * 4 + c] > 0.0 for j in range(k) for c in range(3)):
+                if poly.material_index < len(ob.material_slots):
+                    m = ob.material_slots[poly.material_index].material
+                    lit.add(m.name if m is not None else "")
+    return lit
+
+
+def principled(material):
+    if material is None or not material.use_nodes:
+        return None
+    for node in material.node_tree.nodes:
+        if node.type == 'BSDF_PRINCIPLED':
+            return node
+    return None
+
+
+def lumitex_material_extras(material):
+    """kd and ktd for lumitex: custom properties lumitex_kd / lumitex_ktd win;
+    else Principled Transmission (times 1 - metallic) is taken as ktd, the
+    rest of the non-metallic part as kd (lumitex models diffuse light only)."""
+    ktd, kd = None, None
+    if material is not None:
+        if "lumitex_ktd" in material:
+            ktd = float(material["lumitex_ktd"])
+        if "lumitex_kd" in material:
+            kd = float(material["lumitex_kd"])
+    node = principled(material)
+    if ktd is None and node is not None:
+        t = node.inputs["Transmission"].default_value if "Transmission" in node.inputs else 0.0
+        m = node.inputs["Metallic"].default_value if "Metallic" in node.inputs else 0.0
+        ktd = float(t) * (1.0 - float(m))
+    if ktd is None:
+        ktd = 0.0
+    if kd is None:
+        kd = 1.0 - ktd
+    return {"kd": kd, "ktd": ktd}
+
+
+def complete_gltf(path, opts, blend_path, warnings, lit_back):
+    """Completes what Blender's exporter wrote, for lumitex's material mapping.
+
+    A material whose back sides got no light at all anywhere (the outside of a
+    closed room under a black world), that neither emits nor transmits, is made
+    single-sided: its back would be plain black, and counting that black area
+    would drag the scene's log-average luminance (the tone mapping's key) down."""
+    with open(path, "r", encoding="utf-8") as f:
+        doc = json.load(f)
+    used_ext = set(doc.get("extensionsUsed", []))
+    for mat in doc.get("materials", []):
+        blender_mat = bpy.data.materials.get(mat.get("name", ""))
+        extras = mat.setdefault("extras", {})
+        extras["lumitex"] = lumitex_material_extras(blender_mat)
+        emits = max(mat.get("emissiveFactor", [0.0, 0.0, 0.0])) > 0.0
+        if mat.get("doubleSided") and mat.get("name", "") not in lit_back and not emits and extras["lumitex"]["ktd"] == 0.0:
+            mat["doubleSided"] = False
+            lb.log("material %s: back sides unlit everywhere, exported single-sided" % mat.get("name", "?"))
+        # Emission: Blender's strength is radiance (W/(m2 sr)); lumitex reads
+        # SelfLum in nits = emissiveFactor x emissive_strength.
+        ef = mat.get("emissiveFactor", [0.0, 0.0, 0.0])
+        if max(ef) > 0.0:
+            ext = mat.setdefault("extensions", {})
+            es = ext.setdefault("KHR_materials_emissive_strength", {})
+            es["emissiveStrength"] = es.get("emissiveStrength", 1.0) * lb.NITS_PER_RADIANCE
+            used_ext.add("KHR_materials_emissive_strength")
+    if used_ext:
+        doc["extensionsUsed"] = sorted(used_ext)
+    asset = doc.setdefault("asset", {})
+    asset.setdefault("extras", {})["lumitex"] = {
+        "source": os.path.basename(blend_path),
+        "illuminance": "Cycles DIFFUSE bake (DIRECT+INDIRECT, no COLOR), lux = 683*pi*value",
+        "samples": opts["samples"], "max_edge_m": opts["max_edge"], "diffuse_bounces": opts["bounces"],
+        "nits_per_blender_radiance": lb.NITS_PER_RADIANCE, "warnings": warnings,
+    }
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def main():
+    opts = parse(lb.script_args())
+    scene = bpy.context.scene
+    blend_path = bpy.data.filepath or "(unsaved scene)"
+    warnings = []
+    if abs(scene.unit_settings.scale_length - 1.0) > 1e-9:
+        warnings.append("scene unit scale is %g; lumitex takes one Blender unit as one metre"
+                        % scene.unit_settings.scale_length)
+    out_dir = os.path.dirname(os.path.abspath(opts["out"]))
+    if not os.path.isdir(out_dir):
+        lb.fail("output folder %s does not exist" % out_dir)
+    objects = renderable_meshes(scene)
+    objects = [ob for ob in objects if len(ob.data.polygons) > 0]
+    if not objects:
+        lb.fail("%s has no renderable mesh to export" % blend_path)
+    for ob in objects:
+        for slot in ob.material_slots:
+            m = slot.material
+            node = principled(m)
+            if m is not None and node is None:
+                warnings.append("material %s has no Principled BSDF: lumitex will see white" % m.name)
+            elif node is not None and node.inputs["Metallic"].default_value >= 1.0:
+                warnings.append("material %s is fully metallic: Cycles bakes no diffuse light on it" % m.name)
+
+    lb.setup_cycles(scene, opts["samples"], opts["threads"])
+    scene.cycles.max_bounces = max(opts["bounces"], 1) + 2
+    scene.cycles.diffuse_bounces = opts["bounces"]
+    scene.cycles.glossy_bounces = 0
+    scene.render.bake.target = 'VERTEX_COLORS'
+
+    t0 = time.time()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    meshes = []
+    total = 0
+    for ob in objects:
+        me = make_real_mesh(ob, depsgraph)
+        meshes.append(me)
+    for ob in objects:
+        n = refine(ob.data, ob.matrix_world, opts["max_edge"])
+        total += n
+        lb.log("refined %s: %d triangles (max edge %.3g m)" % (ob.name, n, opts["max_edge"]))
+    lb.log("%d objects, %d triangles, refined in %.1f s" % (len(objects), total, time.time() - t0))
+
+    t1 = time.time()
+    lb.log("baking the front sides (%d samples)..." % opts["samples"])
+    front = bake_side(objects, "lumitex_bake")
+    worst_front = {ob.name: store_illuminance(ob, "ILLUMINANCE_FRONT", front[ob.name]) for ob in objects}
+    lb.log("front sides baked in %.1f s; baking the back sides..." % (time.time() - t1))
+    t2 = time.time()
+    flip_all(meshes)
+    back = bake_side(objects, "lumitex_bake")
+    worst_back = {ob.name: store_illuminance(ob, "ILLUMINANCE_BACK", back[ob.name]) for ob in objects}
+    lit_back = back_lit_materials(objects, back)
+    flip_all(meshes)
+    lb.log("back sides baked in %.1f s" % (time.time() - t2))
+    for ob in objects:
+        lb.log("%s: max %.4g lux front, %.4g lux back" % (ob.name, worst_front[ob.name], worst_back[ob.name]))
+
+    bpy.ops.object.select_all(action='DESELECT')
+    result = bpy.ops.export_scene.gltf(
+        filepath=os.path.abspath(opts["out"]), export_format='GLTF_SEPARATE', export_attributes=True,
+        export_colors=False, export_extras=True, export_cameras=True, export_lights=False,
+        export_apply=False, use_renderable=True, export_yup=True, export_texcoords=True,
+        export_normals=False, export_materials='EXPORT', export_image_format='AUTO',
+        export_draco_mesh_compression_enable=False)
+    if 'FINISHED' not in result:
+        lb.fail("Blender's glTF exporter failed (%s)" % result)
+    complete_gltf(os.path.abspath(opts["out"]), opts, blend_path, warnings, lit_back)
+    for w in warnings:
+        lb.log("warning: " + w)
+    lb.log("wrote %s (%d triangles, %.1f s in all)" % (opts["out"], total, time.time() - t0))
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except SystemExit:
+        raise
+    except Exception as e:  # a Python error in Blender must still fail the run
+        import traceback
+        traceback.print_exc()
+        lb.fail("%s: %s" % (type(e).__name__, e))
