@@ -125,7 +125,15 @@ DecodeError compare_meshes(const TexturedMesh& a, const TexturedMesh& b, double 
       glm::vec2 du = glm::abs(b.uv[b.indices[3 * t + k]] - a.uv[a.indices[3 * found + bk]]);
       e.uv = std::max(e.uv, double(std::max(du.x, du.y)));  // per axis: a texel is a square
     }
+    // Winding: a single-sided triangle turned over would be culled by a viewer.
+    auto normal = [](const TexturedMesh& m, size_t tri) {
+      glm::dvec3 p0(m.positions[m.indices[3 * tri]]), p1(m.positions[m.indices[3 * tri + 1]]),
+          p2(m.positions[m.indices[3 * tri + 2]]);
+      return glm::cross(p1 - p0, p2 - p0);
+    };
+    if (glm::dot(normal(a, size_t(found)), normal(b, t)) < 0.0) ++e.flipped;
   }
+  if (e.flipped) e.matched = false;
   return e;
 }
 

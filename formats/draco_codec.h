@@ -42,7 +42,8 @@ StatusOr<TexturedMesh> draco_decode(const uint8_t* data, size_t size, int positi
 struct DecodeError {
   double position = 0.0;  // Euclidean
   double uv = 0.0;        // per axis (the larger of |du|, |dv|)
-  bool matched = true;  // every decoded triangle found its original
+  bool matched = true;  // every decoded triangle found its original, facing the same way
+  size_t flipped = 0;   // decoded triangles whose winding (facing) is reversed
 };
 DecodeError compare_meshes(const TexturedMesh& original, const TexturedMesh& decoded, double position_tolerance);
 

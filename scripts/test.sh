@@ -5,11 +5,14 @@
 # (e.g. -R Writers).
 #   test-only tools: view3dscene (Debian; tovrmlx3d checks the VRML files and
 #   view3dscene renders the outputs headless under xvfb-run),
-#   Node.js and the Khronos glTF-Validator (npm, into the ignored .npm-tools/).
+#   Node.js and the Khronos glTF-Validator (npm, into the ignored .npm-tools/),
+#   Blender 3.4 with numpy and PIL (Debian; ctest -L blender: Cycles-baked
+#   export, renders of every output, the bright-spot checks).
+# The sanitizer pass leaves out the Blender tests (-LE blender): they exercise
+# Blender and the release binary, and would only repeat the same minutes.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
-scripts/setup.sh --clean
 
 sudo=""
 [ "$(id -u)" -eq 0 ] || sudo="sudo"
@@ -18,12 +21,24 @@ command -v tovrmlx3d >/dev/null || missing+=(view3dscene)
 command -v xvfb-run >/dev/null || missing+=(xvfb xauth)
 command -v node >/dev/null || missing+=(nodejs)
 command -v npm >/dev/null || missing+=(npm)
+/usr/bin/python3 -c "import numpy" 2>/dev/null || missing+=(python3-numpy)
+/usr/bin/python3 -c "import PIL" 2>/dev/null || missing+=(python3-pil)
+export DEBIAN_FRONTEND=noninteractive
+updated=0
 if [ ${#missing[@]} -gt 0 ]; then
   echo "test: installing ${missing[*]}" >&2
-  export DEBIAN_FRONTEND=noninteractive
   $sudo apt-get update -qq
+  updated=1
   $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
 fi
+if ! command -v blender >/dev/null; then
+  echo "test: installing blender (Debian's 3.4, for ctest -L blender)" >&2
+  [ $updated = 1 ] || $sudo apt-get update -qq
+  $sudo apt-get install -y -qq blender >&2
+fi
+# Configured after the tools are in place: CMake registers the Blender tests
+# only where it finds blender.
+scripts/setup.sh --clean
 validator_version=2.0.0-dev.3.10
 if [ ! -f .npm-tools/node_modules/gltf-validator/package.json ] ||
    ! grep -q "\"version\": \"$validator_version\"" .npm-tools/node_modules/gltf-validator/package.json; then
@@ -42,5 +57,5 @@ if [ "${LUMITEX_SKIP_SANITIZERS:-0}" != 1 ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLUMITEX_SANITIZE=ON -DLUMITEX_BENCH=OFF >/dev/null
   cmake --build build-asan -j "$jobs" 2>&1 | grep -vE '^\[ *[0-9]+%\]' >&2 || true
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -j "$jobs" "$@"
+    ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE blender "$@"
 fi

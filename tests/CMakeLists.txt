@@ -22,3 +22,20 @@ target_compile_definitions(lumitex_tests PRIVATE
   LUMITEX_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LUMITEX_BINARY="$<TARGET_FILE:lumitex>" LUMITEX_EXTERN_DRACO="$<TARGET_FILE:extern_draco>")
 add_dependencies(lumitex_tests lumitex extern_draco)
 gtest_discover_tests(lumitex_tests DISCOVERY_TIMEOUT 60)
+
+# Blender round trips (ctest -L blender). scripts/test.sh installs Blender; a
+# machine without it gets one failing test that says so, not a silent pass.
+find_program(LUMITEX_BLENDER blender)
+if(LUMITEX_BLENDER)
+  add_test(NAME blender_calibration
+           COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/calibration.sh ${CMAKE_BINARY_DIR})
+  foreach(scene spot_room indirect_room)
+    add_test(NAME blender_render_${scene}
+             COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/render_check.sh ${scene} ${CMAKE_BINARY_DIR})
+  endforeach()
+  set_tests_properties(blender_calibration blender_render_spot_room blender_render_indirect_room
+                       PROPERTIES LABELS blender TIMEOUT 600)
+else()
+  add_test(NAME blender_missing COMMAND sh -c "echo 'blender not found: apt-get install blender python3-numpy python3-pil'; exit 1")
+  set_tests_properties(blender_missing PROPERTIES LABELS blender)
+endif()

@@ -56,6 +56,26 @@ def wood_texture(path, size):
     return img
 
 
+def tile_texture(path, size):
+    """Acoustic ceiling tiles: a 4 x 4 grid with dark grooves and a speckle."""
+    import numpy as np
+    rng = np.random.default_rng(3)
+    y, x = np.mgrid[0:size, 0:size].astype(np.float32) / size
+    groove = ((np.abs((x * 4.0) % 1.0 - 0.5) > 0.46) | (np.abs((y * 4.0) % 1.0 - 0.5) > 0.46)).astype(np.float32)
+    speckle = rng.random((size, size)).astype(np.float32)
+    v = 0.86 - 0.18 * (speckle > 0.82) - 0.45 * groove
+    rgba = np.stack([v, v * 0.98, v * 0.94, np.ones_like(v)], axis=-1).astype(np.float32)
+    img = bpy.data.images.new(os.path.basename(path), size, size, alpha=False)
+    img.pixels.foreach_set(rgba.ravel())
+    img.filepath_raw = path
+    img.file_format = 'PNG'
+    img.save()
+    img.filepath = path
+    img.source = 'FILE'
+    img.reload()
+    return img
+
+
 def material(name, color, image=None, emission=None, emission_strength=0.0, transmission=0.0):
     """A purely diffuse Principled BSDF (no specular, fully rough), which is
     what lumitex models."""
@@ -96,14 +116,16 @@ def quad_object(name, corners, uvs, mat):
     return ob
 
 
-def room(w, d, h, floor_mat, wall_mat, ceiling_mat, floor_uv_scale=1.0):
+def room(w, d, h, floor_mat, wall_mat, ceiling_mat, floor_uv_scale=1.0, ceiling_uv_scale=None):
     """A closed room centred on the origin, floor at z = 0, normals inward."""
     x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
     s = floor_uv_scale
     quad_object("floor", [(x0, y0, 0), (x1, y0, 0), (x1, y1, 0), (x0, y1, 0)],
                 [(0, 0), (w / s, 0), (w / s, d / s), (0, d / s)], floor_mat)
+    c = ceiling_uv_scale
     quad_object("ceiling", [(x0, y0, h), (x0, y1, h), (x1, y1, h), (x1, y0, h)],
-                [(0, 0), (0, 1), (1, 1), (1, 0)], ceiling_mat)
+                [(0, 0), (0, d / c), (w / c, d / c), (w / c, 0)] if c else [(0, 0), (0, 1), (1, 1), (1, 0)],
+                ceiling_mat)
     full = [(0, 0), (1, 0), (1, 1), (0, 1)]
     quad_object("wall_south", [(x0, y0, 0), (x0, y0, h), (x1, y0, h), (x1, y0, 0)], full, wall_mat)
     quad_object("wall_north", [(x0, y1, 0), (x1, y1, 0), (x1, y1, h), (x0, y1, h)], full, wall_mat)

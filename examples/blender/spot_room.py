@@ -28,12 +28,13 @@ def main():
 
     w, d, h = 4.0, 3.0, 2.6
     kit.room(w, d, h, floor, wall, ceiling, floor_uv_scale=2.0)
-    kit.box("box", (0.65, -0.15, 0.0), (0.5, 0.5, 0.45), box)
+    kit.box("box", (0.95, -0.35, 0.0), (0.5, 0.5, 0.45), box)
 
-    # The spot: 200 W, a 36 degree cone, 2.45 m above the floor.
-    kit.spot("spot", (0.2, 0.3, 2.45), (0.2, 0.3, 0.0), 200.0, math.radians(36), 0.15)
+    # The spot: 600 W, a 36 degree cone, 2.45 m above the floor; its rim just
+    # reaches the box, which casts a shadow across it.
+    kit.spot("spot", (0.2, 0.3, 2.45), (0.2, 0.3, 0.0), 600.0, math.radians(36), 0.15)
     # Fill: a weak point light away from the walls.
-    kit.point("fill", (-0.9, 0.1, 1.9), 10.0)
+    kit.point("fill", (-0.9, 0.1, 1.9), 4.0)
 
     kit.camera("camera", (-1.7, -1.35, 1.6), (0.35, 0.3, 0.1), 34.0)
     kit.save(out)

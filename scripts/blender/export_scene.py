@@ -6,7 +6,8 @@ Cycles-baked illuminance in lux.
 
 For every renderable mesh: modifiers applied, refined until no edge is longer
 than --max-edge (so the illumination map can resolve the light), triangulated;
-then Cycles bakes diffuse DIRECT + INDIRECT light (no COLOR) per face corner,
+then Cycles bakes diffuse DIRECT + INDIRECT light (no COLOR) per face corner
+(corners meeting at a vertex on one plane are averaged),
 once with the normals as they are (the front side) and once flipped (the back
 side), converted to lux (lumitex_blender.py) and stored as the corner attributes
 ILLUMINANCE_FRONT / ILLUMINANCE_BACK, which Blender's glTF exporter writes as
@@ -147,20 +148,39 @@ def bake_side(objects, name):
 
 
 def store_illuminance(ob, name, rgba):
-    """Stores baked values as a FLOAT_VECTOR corner attribute in lux. (Baked
-    with the faces reversed, they are stored before the faces are reversed
-    back: bmesh keeps corner data with its vertex when it reverses a face.)"""
+    """Stores baked values as a FLOAT_VECTOR corner attribute in lux.
+
+    Cycles bakes every face corner on its own, so the corners that meet at one
+    vertex on one plane (same point, same normal: the same illuminance) hold
+    independent Monte-Carlo estimates; they are averaged, which divides the
+    noise's variance by their number (about 6 inside a refined flat surface).
+    Corners on faces with other normals (a crease) keep their own value.
+    (Baked with the faces reversed, the values are stored before the faces are
+    reversed back: bmesh keeps corner data with its vertex when it reverses.)"""
     me = ob.data
     n = len(me.loops)
+    for v in rgba:
+        if not math.isfinite(v):
+            lb.fail("object %s: Cycles baked a non-finite value" % ob.name)
+    groups = {}
+    key_of = [None] * n
+    for poly in me.polygons:
+        nx, ny, nz = poly.normal
+        nkey = (round(nx * 1e4), round(ny * 1e4), round(nz * 1e4))
+        for li in range(poly.loop_start, poly.loop_start + poly.loop_total):
+            key = (me.loops[li].vertex_index, nkey)
+            key_of[li] = key
+            acc = groups.setdefault(key, [0.0, 0.0, 0.0, 0])
+            for c in range(3):
+                acc[c] += rgba[li * 4 + c]
+            acc[3] += 1
     rgb = [0.0] * (n * 3)
     worst = 0.0
-    for i in range(n):
+    for li in range(n):
+        acc = groups[key_of[li]]
         for c in range(3):
-            v = rgba[i * 4 + c]
-            if not math.isfinite(v):
-                lb.fail("object %s: Cycles baked a non-finite value" % ob.name)
-            v = max(v, 0.0) * lb.LUX_PER_DIFFUSE_BAKE
-            rgb[i * 3 + c] = v
+            v = max(acc[c] / acc[3], 0.0) * lb.LUX_PER_DIFFUSE_BAKE
+            rgb[li * 3 + c] = v
             worst = max(worst, v)
     if name in me.attributes:
         me.attributes.remove(me.attributes[name])
@@ -300,7 +320,11 @@ def main():
         lb.log("refined %s: %d triangles (max edge %.3g m)" % (ob.name, n, opts["max_edge"]))
     lb.log("%d objects, %d triangles, refined in %.1f s" % (len(objects), total, time.time() - t0))
 
+    # The bake sees the materials as lumitex models them (Lambertian + emission);
+    # the original wiring is back before the glTF exporter reads them.
     t1 = time.time()
+    rewired, restore_materials = lb.make_materials_lambertian()
+    lb.log("%d materials baked as Lambertian diffuse + emission" % rewired)
     lb.log("baking the front sides (%d samples)..." % opts["samples"])
     front = bake_side(objects, "lumitex_bake")
     worst_front = {ob.name: store_illuminance(ob, "ILLUMINANCE_FRONT", front[ob.name]) for ob in objects}
@@ -312,6 +336,7 @@ def main():
     lit_back = back_lit_materials(objects, back)
     flip_all(meshes)
     lb.log("back sides baked in %.1f s" % (time.time() - t2))
+    restore_materials()
     for ob in objects:
         lb.log("%s: max %.4g lux front, %.4g lux back" % (ob.name, worst_front[ob.name], worst_back[ob.name]))
 

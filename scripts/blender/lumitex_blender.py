@@ -71,3 +71,52 @@ def patch_numpy_for_blender_importer():
             numpy.bool = bool
         except Exception:
             pass
+
+
+def _feed(nt, src_socket, dst_socket):
+    """Connects dst to whatever drives src (a link or src's own value)."""
+    if src_socket.is_linked:
+        nt.links.new(src_socket.links[0].from_socket, dst_socket)
+    else:
+        dst_socket.default_value = src_socket.default_value
+
+
+def make_materials_lambertian():
+    """Rewires every Principled BSDF material as lumitex models it: a
+    Lambertian Diffuse BSDF (roughness 0) of the same base colour (its image
+    too) plus the same emission. Cycles' Principled diffuse is not Lambertian
+    (its retro-reflection adds 1.5% at 55 degrees' incidence with roughness 1),
+    so the bake and the reference both use this form. Returns the number of
+    materials rewired and a function that restores the original wiring.
+    (Transmission is not carried into the light transport.)"""
+    import bpy
+    undo = []
+    for mat in bpy.data.materials:
+        if not mat.use_nodes:
+            continue
+        nt = mat.node_tree
+        p = next((x for x in nt.nodes if x.type == 'BSDF_PRINCIPLED'), None)
+        out = next((x for x in nt.nodes if x.type == 'OUTPUT_MATERIAL' and x.is_active_output), None) \
+            or next((x for x in nt.nodes if x.type == 'OUTPUT_MATERIAL'), None)
+        if p is None or out is None:
+            continue
+        old = out.inputs["Surface"].links[0].from_socket if out.inputs["Surface"].is_linked else None
+        d = nt.nodes.new("ShaderNodeBsdfDiffuse")
+        d.inputs["Roughness"].default_value = 0.0
+        _feed(nt, p.inputs["Base Color"], d.inputs["Color"])
+        e = nt.nodes.new("ShaderNodeEmission")
+        _feed(nt, p.inputs["Emission"], e.inputs["Color"])
+        _feed(nt, p.inputs["Emission Strength"], e.inputs["Strength"])
+        add = nt.nodes.new("ShaderNodeAddShader")
+        nt.links.new(d.outputs[0], add.inputs[0])
+        nt.links.new(e.outputs[0], add.inputs[1])
+        nt.links.new(add.outputs[0], out.inputs["Surface"])
+        undo.append((nt, out, old, (d, e, add)))
+
+    def restore():
+        for nt, out, old, nodes in undo:
+            for node in nodes:
+                nt.nodes.remove(node)
+            if old is not None:
+                nt.links.new(old, out.inputs["Surface"])
+    return len(undo), restore
