@@ -59,7 +59,8 @@ add_library(lumitex_engine STATIC
   exporter/bake.cpp
   exporter/pipeline.cpp
   exporter/scene.cpp
-  exporter/stats.cpp)
+  exporter/stats.cpp
+  exporter/measure.cpp)
 target_include_directories(lumitex_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(lumitex_engine PUBLIC glm::glm TBB::tbb)
 target_compile_options(lumitex_engine PRIVATE ${LUMITEX_WARNINGS})
@@ -80,7 +81,9 @@ add_library(lumitex_formats STATIC
   formats/gltf_writer.cpp
   formats/vrml_writer.cpp
   formats/baseline_writer.cpp
-  formats/tonemap_job.cpp)
+  formats/tonemap_job.cpp
+  formats/vrml_reader.cpp
+  formats/measure_job.cpp)
 target_include_directories(lumitex_formats PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(lumitex_formats SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(lumitex_formats PUBLIC lumitex_engine

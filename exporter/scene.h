@@ -59,6 +59,7 @@ struct Primitive {
   std::vector<glm::vec3> illuminance_front_lux;  // linear RGB, the CCW normal's side
   std::vector<glm::vec3> illuminance_back_lux;   // linear RGB, the other side (zeros if absent)
   std::vector<uint32_t> indices;               // 3 per triangle, counter-clockwise = front
+  std::vector<glm::vec3> color0;               // COLOR_0 (linear RGB), read only for `measure`
   size_t triangle_count() const { return indices.size() / 3; }
 };
 

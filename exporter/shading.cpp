@@ -51,6 +51,11 @@ glm::vec3 TriangleShader::eval(double b1, double b2) const {
   float w1 = float(b1), w2 = float(b2), w0 = 1.0f - w1 - w2;
   glm::vec3 ef = w0 * e_front_[0] + w1 * e_front_[1] + w2 * e_front_[2];
   glm::vec3 eb = w0 * e_back_[0] + w1 * e_back_[1] + w2 * e_back_[2];
+  return eval_with(b1, b2, ef, eb);
+}
+
+glm::vec3 TriangleShader::eval_with(double b1, double b2, const glm::vec3& ef, const glm::vec3& eb) const {
+  float w1 = float(b1), w2 = float(b2), w0 = 1.0f - w1 - w2;
   if (quantity_ == BakeQuantity::Illuminance) return side_ ? eb : ef;
   const Material& m = *material_;
   glm::vec3 color = m.color, self = m.self_lum_nits;

@@ -21,6 +21,9 @@ public:
   // Value at barycentric coordinates (b1, b2) for corners 1 and 2 (b0 = 1 - b1 - b2),
   // sampling textures at mip level lod[i] for texture slot i (color, ktd, SelfLum).
   glm::vec3 eval(double b1, double b2) const;
+  // The same with the illuminance on both sides given (lux), not interpolated:
+  // `lumitex measure` evaluates an analytic light this way.
+  glm::vec3 eval_with(double b1, double b2, const glm::vec3& e_front, const glm::vec3& e_back) const;
 
   // True when the value is linear over the triangle (no texture involved): then it
   // equals the interpolation of vertex_value(), which the bake's fast path uses.

@@ -54,6 +54,7 @@ struct Reader {
   Scene scene;
   std::map<std::pair<int, bool>, int> texture_cache;  // (glTF texture, sRGB) -> Scene texture
   uint64_t max_memory = uint64_t(8) << 30;
+  ReadOptions opt;
 
   std::string prim_where(int mesh, int prim) const {
     std::ostringstream o;
@@ -222,13 +223,30 @@ struct Reader {
     auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };
     int a_pos = attr("POSITION"), a_front = attr("_ILLUMINANCE_FRONT"), a_back = attr("_ILLUMINANCE_BACK");
     if (a_pos < 0) return Status::error(where + ": no POSITION attribute");
-    if (a_front < 0) return Status::error(where + ": no _ILLUMINANCE_FRONT attribute (lux per vertex; see docs/USAGE.md)");
-    std::vector<double> pos, front, back, uv0, uv1;
+    if (a_front < 0 && !opt.shown_output)
+      return Status::error(where + ": no _ILLUMINANCE_FRONT attribute (lux per vertex; see docs/USAGE.md)");
+    std::vector<double> pos, front, back, uv0, uv1, col0;
     bool is_float = false;
     LUMITEX_RETURN_IF_ERROR(read_accessor(a_pos, where, "POSITION", TINYGLTF_TYPE_VEC3, &pos));
-    LUMITEX_RETURN_IF_ERROR(read_accessor(a_front, where, "_ILLUMINANCE_FRONT", TINYGLTF_TYPE_VEC3, &front, &is_float));
-    if (!is_float) return Status::error(where + ": _ILLUMINANCE_FRONT must be VEC3 FLOAT");
     size_t n = pos.size() / 3;
+    if (a_front >= 0) {
+      LUMITEX_RETURN_IF_ERROR(read_accessor(a_front, where, "_ILLUMINANCE_FRONT", TINYGLTF_TYPE_VEC3, &front, &is_float));
+      if (!is_float) return Status::error(where + ": _ILLUMINANCE_FRONT must be VEC3 FLOAT");
+    } else {
+      front.assign(pos.size(), 0.0);
+    }
+    if (opt.shown_output && attr("COLOR_0") >= 0) {
+      const int ac = attr("COLOR_0");
+      const int type = model.accessors[ac].type;
+      if (type != TINYGLTF_TYPE_VEC3 && type != TINYGLTF_TYPE_VEC4) return Status::error(where + ": COLOR_0 must be VEC3 or VEC4");
+      LUMITEX_RETURN_IF_ERROR(read_accessor(ac, where, "COLOR_0", type, &col0));
+      const size_t nc = type == TINYGLTF_TYPE_VEC3 ? 3 : 4;
+      if (col0.size() / nc != n) return Status::error(where + ": COLOR_0 and POSITION differ in count");
+      std::vector<double> rgb;
+      for (size_t i = 0; i < n; ++i)
+        for (size_t c = 0; c < 3; ++c) rgb.push_back(col0[i * nc + c]);
+      col0.swap(rgb);
+    }
     if (front.size() != pos.size()) return Status::error(where + ": _ILLUMINANCE_FRONT has " + std::to_string(front.size() / 3) + " elements, POSITION " + std::to_string(n));
     if (a_back >= 0) {
       LUMITEX_RETURN_IF_ERROR(read_accessor(a_back, where, "_ILLUMINANCE_BACK", TINYGLTF_TYPE_VEC3, &back, &is_float));
@@ -298,6 +316,10 @@ struct Reader {
     if (!uv1.empty()) {
       out->uv1.resize(n);
       for (size_t v = 0; v < n; ++v) out->uv1[v] = glm::vec2(uv1[2 * v], uv1[2 * v + 1]);
+    }
+    if (!col0.empty()) {
+      out->color0.resize(n);
+      for (size_t v = 0; v < n; ++v) out->color0[v] = glm::vec3(col0[3 * v], col0[3 * v + 1], col0[3 * v + 2]);
     }
     // Default material: white diffuse (glTF's default, minus the metal).
     if (gp.material >= int(model.materials.size())) return Status::error(where + ": names material " + std::to_string(gp.material) + ", which does not exist");
@@ -476,6 +498,7 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
   r.path = path;
   r.scene.source = path;
   r.max_memory = opt.max_memory_bytes;
+  r.opt = opt;
   if (size == 0) return Status::error(path + ": the file is empty");
   if (size >= 8 && std::memcmp(data, "glTF", 4) == 0) {
     uint32_t version;

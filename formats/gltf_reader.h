@@ -16,6 +16,9 @@ struct ReadOptions {
   // Inputs whose declared sizes (accessors, images) would need more memory than
   // this are refused before anything is allocated for them.
   uint64_t max_memory_bytes = uint64_t(8) << 30;
+  // Reading an output to see what it shows (`lumitex measure`): illuminance is
+  // optional (zeros when absent) and COLOR_0 is read into Primitive::color0.
+  bool shown_output = false;
 };
 
 StatusOr<Scene> read_gltf(const std::string& path, const ReadOptions& options = ReadOptions());

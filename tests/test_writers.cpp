@@ -15,7 +15,7 @@
 #include "formats/tinygltf.h"
 #include "formats/writer_common.h"
 #include "tests/test_util.h"
-#include "tests/vrml_subset_reader.h"
+#include "formats/vrml_reader.h"
 
 using namespace lumitex;
 namespace fs = std::filesystem;
@@ -69,8 +69,9 @@ TEST(Writers, VrmlParsesBackToTheBakedResult) {
     Scene scene;
     BakedScene baked = bake_example(ex, &scene);
     std::string out = export_example(ex, "", "vrml");
-    test::VrmlFile f = test::parse_vrml_subset(slurp(out + "/scene.wrl"));
-    ASSERT_TRUE(f.error.empty()) << f.error;
+    StatusOr<VrmlFile> parsed = parse_vrml(slurp(out + "/scene.wrl"));
+    ASSERT_TRUE(parsed.ok()) << parsed.status().message();
+    const VrmlFile& f = parsed.value();
     OutputFrame frame = output_frame(baked);
     EXPECT_EQ(f.header, "#VRML V2.0 utf8");
     EXPECT_FALSE(f.headlight);
@@ -91,7 +92,7 @@ TEST(Writers, VrmlParsesBackToTheBakedResult) {
     EXPECT_LE(uv_tol, uv_tolerance(baked));
     size_t s = 0;
     for (const auto& kv : groups) {
-      const test::VrmlShape& sh = f.shapes[s++];
+      const VrmlShape& sh = f.shapes[s++];
       EXPECT_EQ(sh.url, "scene_atlas_0" + std::to_string(kv.first.first) + ".png");
       EXPECT_TRUE(sh.solid);
       EXPECT_TRUE(sh.ccw);
@@ -186,7 +187,9 @@ TEST(Writers, TinygltfLoadsTheGlbBack) {
 TEST(Writers, BothFilesReferenceTheSameAtlases) {
   std::string out = export_example("lit_panel", "--gltf-separate", "separate");
   json g = json::parse(slurp(out + "/scene.gltf"));
-  test::VrmlFile v = test::parse_vrml_subset(slurp(out + "/scene.wrl"));
+  StatusOr<VrmlFile> pv = parse_vrml(slurp(out + "/scene.wrl"));
+  ASSERT_TRUE(pv.ok()) << pv.status().message();
+  const VrmlFile& v = pv.value();
   std::set<std::string> gl, vr;
   for (const json& im : g["images"]) gl.insert(im["uri"].get<std::string>());
   for (const auto& s : v.shapes) vr.insert(s.url);
@@ -241,7 +244,9 @@ TEST(Writers, Tovrmlx3dReadsTheVrmlWithoutWarnings) {
 TEST(Writers, JpegAndWebpAtlases) {
   std::string j = export_example("spot_room", "--image-format jpeg --image-quality 85", "jpeg");
   ASSERT_TRUE(fs::exists(j + "/scene_atlas_00.jpg"));
-  test::VrmlFile v = test::parse_vrml_subset(slurp(j + "/scene.wrl"));
+  StatusOr<VrmlFile> pv = parse_vrml(slurp(j + "/scene.wrl"));
+  ASSERT_TRUE(pv.ok()) << pv.status().message();
+  const VrmlFile& v = pv.value();
   ASSERT_FALSE(v.shapes.empty());
   EXPECT_EQ(v.shapes[0].url, "scene_atlas_00.jpg");
   Glb g = parse_glb(slurp(j + "/scene.glb"));

@@ -10,6 +10,7 @@
 #include "exporter/cli/options.h"
 #include "formats/export_job.h"
 #include "formats/output_dir.h"
+#include "formats/measure_job.h"
 #include "formats/tonemap_job.h"
 
 namespace {
@@ -60,6 +61,24 @@ int main(int argc, char** argv) {
       std::cerr << "lumitex: error: " << t.status.message() << "\n";
       return t.output_failure ? kExitOutput : kExitInput;
     }
+    return kExitOk;
+  }
+
+  if (o.command == "measure") {
+    MeasureJob mj;
+    mj.input = o.input;
+    mj.output_dir = o.output;
+    mj.samples = size_t(o.measure_samples);
+    mj.lights_json = o.lights_json;
+    mj.json_out = o.json_out;
+    mj.read.allow_outside_uris = o.allow_outside_uris;
+    if (!o.quiet) mj.log = [](const std::string& line) { std::cerr << "lumitex: " << line << "\n"; };
+    MeasureOutcome m = run_measure(mj);
+    if (!m.status.ok()) {
+      std::cerr << "lumitex: error: " << m.status.message() << "\n";
+      return m.output_failure ? kExitOutput : kExitInput;
+    }
+    std::cout << m.table;
     return kExitOk;
   }
 

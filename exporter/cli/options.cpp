@@ -138,7 +138,13 @@ std::string help_text() {
        "       lumitex tonemap IMAGE.exr --like OUTDIR/<stem>.report.json -o IMAGE.png [--scale NITS]\n\n"
        "Maps a linear image (a path-traced reference) to 8-bit sRGB with exactly the tone\n"
        "mapping (or false colour) that export used; --scale gives nits per image unit\n"
-       "(default 1; 683 for a Cycles render in Blender's watt units).\n\noptions of export:\n";
+       "(default 1; 683 for a Cycles render in Blender's watt units).\n\n"
+       "       lumitex measure IN.gltf OUTDIR [--samples N] [--lights lights.json] [--json FILE]\n\n"
+       "Measures what each output in OUTDIR shows (the .glb after Draco decoding, the VRML\n"
+       "file as parsed, the vertex-colour baseline) against the exact display value at N\n"
+       "area-weighted points (default 200000): mean, 99th percentile and maximum error in\n"
+       "8-bit levels and CIEDE2000, overall and in the bright spot; --lights also measures\n"
+       "against analytic lights (the examples' lights.json).\n\noptions of export:\n";
   for (const Option& op : options()) {
     std::string head = std::string("  ") + op.name + (op.arg ? std::string(" ") + op.arg : "");
     o << head;
@@ -186,10 +192,41 @@ StatusOr<CliOptions> parse_tonemap_command(int argc, const char* const* argv) {
   return o;
 }
 
+StatusOr<CliOptions> parse_measure_command(int argc, const char* const* argv) {
+  CliOptions o;
+  o.command = "measure";
+  std::vector<std::string> positional;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string* out) -> Status {
+      if (i + 1 >= argc) return Status::error(a + " needs a value");
+      *out = argv[++i];
+      return Status();
+    };
+    if (a == "--lights") { LUMITEX_RETURN_IF_ERROR(value(&o.lights_json)); }
+    else if (a == "--json") { LUMITEX_RETURN_IF_ERROR(value(&o.json_out)); }
+    else if (a == "--samples") {
+      std::string v;
+      LUMITEX_RETURN_IF_ERROR(value(&v));
+      LUMITEX_RETURN_IF_ERROR(number("--samples", v, 1, 1e9, &o.measure_samples));
+    } else if (a == "--allow-outside-uris") { o.allow_outside_uris = true; }
+    else if (a == "--quiet" || a == "-q") { o.quiet = true; }
+    else if (a == "--help" || a == "-h") { o.help = true; return o; }
+    else if (a.size() > 1 && a[0] == '-')
+      return Status::error("unknown option " + a + " for measure (it takes --samples, --lights, --json, --allow-outside-uris, --quiet)");
+    else positional.push_back(a);
+  }
+  if (positional.size() != 2) return Status::error("measure takes the export's input and its output folder: lumitex measure IN.gltf OUTDIR");
+  o.input = positional[0];
+  o.output = positional[1];
+  return o;
+}
+
 }  // namespace
 
 StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
   if (argc >= 2 && std::string(argv[1]) == "tonemap") return parse_tonemap_command(argc, argv);
+  if (argc >= 2 && std::string(argv[1]) == "measure") return parse_measure_command(argc, argv);
   CliOptions o;
   std::vector<std::string> positional;
   for (int i = 1; i < argc; ++i) {
@@ -218,7 +255,7 @@ StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
   if (o.help || o.version) return o;
   if (positional.empty()) return Status::error("no command (try: lumitex export IN.gltf -o OUTDIR)");
   o.command = positional[0];
-  if (o.command != "export") return Status::error("unknown command '" + o.command + "' (the commands are: export, tonemap)");
+  if (o.command != "export") return Status::error("unknown command '" + o.command + "' (the commands are: export, tonemap, measure)");
   if (positional.size() != 2) return Status::error("export takes exactly one input file");
   o.input = positional[1];
   if (o.output.empty()) return Status::error("export needs an output folder: -o DIR");

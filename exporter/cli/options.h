@@ -10,7 +10,7 @@
 namespace lumitex {
 
 struct CliOptions {
-  std::string command;  // "export" or "tonemap"
+  std::string command;  // "export", "tonemap" or "measure"
   std::string input, output;
   ExportSettings settings;
   std::string false_color_table_path;
@@ -28,6 +28,9 @@ struct CliOptions {
   // lumitex tonemap HDR --like REPORT -o PNG [--scale NITS_PER_UNIT]
   std::string like_report;
   double tonemap_scale = 1.0;
+  // lumitex measure IN OUTDIR [--samples N] [--lights FILE] [--json FILE]
+  double measure_samples = 200000;
+  std::string lights_json, json_out;
   bool help = false, version = false;
 };
 
