@@ -91,15 +91,28 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
   out->value.assign(size_t(W) * H, glm::vec3(0.0f));
   out->state.assign(size_t(W) * H, kEmpty);
   out->owned = out->edge = out->degenerate_uv = out->overlapping = 0;
+  // A chart collapsed to one texel (its value is constant): every triangle maps
+  // onto that texel's corner, too small to rasterize, so the texel is set
+  // directly from the first triangle's centroid (the gutter fill copies it
+  // around, so bilinear sampling at the corner reads it from all four taps).
+  if (c.width_px == 1 && c.height_px == 1 && !c.triangles.empty()) {
+    TriangleShader shader(scene, surface.triangles[c.triangles[0]], c.side, quantity);
+    const size_t i = size_t(gutter) * W + size_t(gutter);
+    out->value[i] = glm::max(shader.eval(1.0 / 3.0, 1.0 / 3.0), glm::vec3(0.0f));
+    out->state[i] = kOwned;
+    out->owned = 1;
+    return;
+  }
   std::vector<FixedTriangle> fixed = chart_triangles_fixed(c, gutter);
   // Touched texels whose centre no triangle owns: the nearest triangle so far.
+  std::vector<size_t> degenerate;  // triangles with area in space but none at 1/256 texel
   std::vector<float> edge_d2;
   std::vector<uint32_t> edge_tri;
 
   for (size_t t = 0; t < c.triangles.size(); ++t) {
     const FixedTriangle& f = fixed[t];
     int64_t area2 = doubled_area(f);
-    if (area2 == 0) { ++out->degenerate_uv; continue; }
+    if (area2 == 0) { ++out->degenerate_uv; degenerate.push_back(t); continue; }
     const SurfaceTriangle& st = surface.triangles[c.triangles[t]];
     TriangleShader shader(scene, st, c.side, quantity);
     BaryPlane pl = make_plane(f);
@@ -181,6 +194,33 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
     TriangleShader shader(scene, st, c.side, quantity);
     set_texture_footprint(scene, st, f, shader);
     out->value[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+  }
+  // A triangle thinner than the fixed-point grid (a sliver 1 mm wide at a
+  // density of texels per kilometre) has no area to rasterize, but a viewer
+  // still samples the texels along it: those still empty take its value at
+  // points spread over it, half a texel apart along its longest side.
+  for (size_t t : degenerate) {
+    const FixedTriangle& f = fixed[t];
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int j = (k + 1) % 3;
+      longest = std::max(longest, std::hypot(double(f.x[j] - f.x[k]), double(f.y[j] - f.y[k])) / double(kSubpixel));
+    }
+    const int n = std::clamp(int(std::ceil(2.0 * longest)) + 1, 2, 512);
+    const SurfaceTriangle& st = surface.triangles[c.triangles[t]];
+    TriangleShader shader(scene, st, c.side, quantity);
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; a + b < n; ++b) {
+        const double b1 = double(a) / double(n - 1), b2 = double(b) / double(n - 1), b0 = 1.0 - b1 - b2;
+        const double x = (b0 * double(f.x[0]) + b1 * double(f.x[1]) + b2 * double(f.x[2])) / double(kSubpixel);
+        const double y = (b0 * double(f.y[0]) + b1 * double(f.y[1]) + b2 * double(f.y[2])) / double(kSubpixel);
+        const int tx = std::clamp(int(std::floor(x)), 0, W - 1), ty = std::clamp(int(std::floor(y)), 0, H - 1);
+        const size_t i = size_t(ty) * W + size_t(tx);
+        if (out->state[i] != kEmpty) continue;
+        out->state[i] = kEdge;
+        ++out->edge;
+        out->value[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+      }
   }
 }
 

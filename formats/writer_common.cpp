@@ -15,6 +15,17 @@ OutputFrame output_frame(const BakedScene& b) {
   if (lo.x > hi.x) return f;
   f.origin = 0.5 * (lo + hi);
   f.extent_m = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-9});
+  double min_alt = 0.0;
+  for (const OutputPrimitive& p : b.primitives)
+    for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+      const glm::dvec3 &a = p.positions_m[p.indices[t]], &c = p.positions_m[p.indices[t + 1]], &d = p.positions_m[p.indices[t + 2]];
+      double area2 = glm::length(glm::cross(c - a, d - a));
+      double longest = std::max({glm::length(c - a), glm::length(d - c), glm::length(a - d)});
+      if (!(area2 > 0) || !(longest > 0)) continue;
+      double alt = area2 / longest;
+      if (min_alt == 0.0 || alt < min_alt) min_alt = alt;
+    }
+  f.min_altitude_m = min_alt;
   return f;
 }
 
