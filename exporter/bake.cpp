@@ -127,6 +127,27 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
     const glm::vec3 a_0 = shader.color_factor(0), a_1 = shader.color_factor(1) - a_0, a_2 = shader.color_factor(2) - a_0;
     const glm::vec3 a_dx = float(pl.b1x) * a_1 + float(pl.b2x) * a_2, a_dy = float(pl.b1y) * a_1 + float(pl.b2y) * a_2;
 
+    int prev_y = -2, prev_b = 0, prev_e = 0;
+    auto edge_span = [&](int y, int b, int e) {
+      if (y < 0 || y >= H) return;
+      const double cy_e = y + 0.5;
+      uint8_t* st = &out->state[size_t(y) * W];
+      for (int i = std::max(b, 0); i < std::min(e, W); ++i) {
+        if (st[i] == kOwned) continue;
+        double b1, b2;
+        double d2v = nearest_on_triangle(f, pl, i + 0.5, cy_e, &b1, &b2);
+        size_t idx = size_t(y) * W + size_t(i);
+        if (edge_d2.empty()) {
+          edge_d2.assign(size_t(W) * H, std::numeric_limits<float>::max());
+          edge_tri.assign(size_t(W) * H, 0);
+        }
+        if (float(d2v) < edge_d2[idx]) {
+          edge_d2[idx] = float(d2v);
+          edge_tri[idx] = uint32_t(t);
+          st[i] = kEdge;
+        }
+      }
+    };
     rasterize(f, W, H, [&](const RowSpans& r) {
       const double cy = r.y + 0.5;
       glm::vec3* row = &out->value[size_t(r.y) * W];
@@ -158,27 +179,35 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           }
         }
       }
-      // Touched but not owned here: a candidate for the shift onto the nearest side.
-      auto edge_texel = [&](int i) {
-        if (state[i] == kOwned) return;
-        double b1, b2;
-        double d2v = nearest_on_triangle(f, pl, i + 0.5, cy, &b1, &b2);
-        size_t idx = size_t(r.y) * W + i;
-        if (edge_d2.empty()) {
-          edge_d2.assign(size_t(W) * H, std::numeric_limits<float>::max());
-          edge_tri.assign(size_t(W) * H, 0);
+      // Touched but not owned here, or within one texel of a touched texel (a
+      // viewer's bilinear footprint of any point of the triangle reaches that
+      // far): a candidate for the value at the nearest point of the triangle.
+      const int ext_b = std::max(r.touch_begin - 1, 0), ext_e = std::min(r.touch_end + 1, W);
+      if (r.own_begin < r.own_end) {
+        edge_span(r.y, ext_b, r.own_begin);
+        edge_span(r.y, r.own_end, ext_e);
+      } else {
+        edge_span(r.y, ext_b, ext_e);
+      }
+      // The row above: what this row's reach adds to the previous row's.
+      if (r.y > 0) {
+        if (prev_y == r.y - 1) {
+          edge_span(r.y - 1, ext_b, std::min(ext_e, prev_b));
+          edge_span(r.y - 1, std::max(ext_b, prev_e), ext_e);
+        } else {
+          edge_span(r.y - 1, ext_b, ext_e);
         }
-        if (float(d2v) < edge_d2[idx]) {
-          edge_d2[idx] = float(d2v);
-          edge_tri[idx] = uint32_t(t);
-          state[i] = kEdge;
-        }
-      };
-      int a_end = r.own_begin < r.own_end ? r.own_begin : r.touch_end;
-      for (int i = r.touch_begin; i < a_end; ++i) edge_texel(i);
-      if (r.own_begin < r.own_end)
-        for (int i = r.own_end; i < r.touch_end; ++i) edge_texel(i);
+      }
+      // This row: what the previous row's reach adds beyond this row's own.
+      if (prev_y == r.y - 1) {
+        edge_span(r.y, prev_b, std::min(prev_e, ext_b));
+        edge_span(r.y, std::max(prev_b, ext_e), prev_e);
+      }
+      prev_y = r.y;
+      prev_b = ext_b;
+      prev_e = ext_e;
     });
+    if (prev_y >= 0) edge_span(prev_y + 1, prev_b, prev_e);  // the row below the last
   }
   // Owned texels counted; edge texels take the nearest point of their nearest triangle.
   for (size_t i = 0; i < out->state.size(); ++i) {

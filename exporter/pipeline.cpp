@@ -194,10 +194,16 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
     }
     const int size = pack.atlas_sizes[a];
     std::vector<uint8_t> rgb(size_t(size) * size * 3, 0);
+    std::vector<uint8_t> baked;
+    if (settings.keep_coverage) baked.assign(size_t(size) * size, 0);
     tbb::parallel_for(size_t(0), by_atlas[a].size(), [&](size_t k) {
       const Chart& c = charts[by_atlas[a][k]];
       ChartTexels tx;
       bake_chart_values(scene, surface, c, settings.pack.gutter, quantity, &tx);
+      if (!baked.empty())  // each chart writes only its own rectangle
+        for (int y = 0; y < tx.height; ++y)
+          for (int x = 0; x < tx.width; ++x)
+            if (tx.state[size_t(y) * tx.width + x] != kEmpty) baked[size_t(c.y + y) * size + size_t(c.x + x)] = 1;
       clipped += map_chart_to_atlas(tx, c, mapping, rgb.data(), size);
       owned += tx.owned;
       edge += tx.edge;
@@ -208,6 +214,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
     img.index = int(a);
     img.size = size;
     img.rgb = rgb.data();
+    img.baked = baked.empty() ? nullptr : baked.data();
     Status st = sink ? sink(img) : Status();
     if (!st.ok()) {
       std::lock_guard<std::mutex> lock(error_mutex);

@@ -30,6 +30,7 @@ struct ExportSettings {
   FalseColorTable false_color_table;  // empty: the default logarithmic scale
   int threads = 0;                    // 0: all cores
   size_t stats_samples = size_t(1) << 20;  // area-weighted samples for the scene statistics
+  bool keep_coverage = false;  // hand the sink which texels triangles set (not the gutter fill): seam checks
   // Progress: stage name and fraction done; may be called from worker threads.
   std::function<void(const std::string& stage, double fraction)> progress;
 };
@@ -52,6 +53,7 @@ struct AtlasImage {
   int index = 0;
   int size = 0;                  // width = height, texels
   const uint8_t* rgb = nullptr;  // size*size*3, sRGB 8-bit, top row first
+  const uint8_t* baked = nullptr;  // with ExportSettings::keep_coverage: size*size, 1 where a triangle set the texel
 };
 using AtlasSink = std::function<Status(const AtlasImage&)>;
 

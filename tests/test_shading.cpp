@@ -135,7 +135,9 @@ TEST(Bake, ChartTexelsMatchTheInterpolatedFormula) {
   ChartTexels tx;
   bake_chart_values(s, surf, c, 2, BakeQuantity::Luminance, &tx);
   EXPECT_EQ(tx.owned, 200u);  // 20 x 10 centres inside
-  EXPECT_EQ(tx.edge, 0u);
+  // The ring one texel around (22 x 12 - 200): a viewer's bilinear footprint of
+  // the rectangle's border reaches it, so it holds the border's values.
+  EXPECT_EQ(tx.edge, 64u);
   // Along the ramp, the value at a texel centre is linear in x (the projection
   // may flip the axis, so test the set of row values instead of their order).
   std::vector<float> row;
