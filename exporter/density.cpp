@@ -108,7 +108,7 @@ void choose_densities(const Scene& scene, const Surface& surface, const DensityS
       }
       c.texture_texels_per_metre = tex;
       c.detail_texels_per_metre = detail;
-      c.wanted_texels_per_metre = std::max({tex, detail, st.min_texels_per_metre, 1e-9});
+      c.wanted_texels_per_metre = std::max({st.scale * std::max(tex, detail), st.min_texels_per_metre, 1e-9});
       // Resolution where the detail is: a generated chart whose need is
       // concentrated in part of it (a light's spot edge on a large floor) is split
       // in two and each half judged again, while that saves at least half the

@@ -23,6 +23,7 @@ struct DensitySettings {
   double min_texels_per_metre = 0.0;     // --texels-per-metre: lower bound for every chart
   double max_texels_per_metre = 1000.0;  // --max-texels-per-metre: upper bound (1 mm texels)
   double tolerance = 2.0 / 255.0;        // --detail-tolerance, in display units (sRGB-encoded [0,1])
+  double scale = 1.0;                    // --density-scale: multiplies what the scene needs (trade-off sweeps)
   int atlas_size = 2048;
   int gutter = 2;
 };

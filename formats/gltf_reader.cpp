@@ -528,7 +528,7 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
   static const std::set<std::string> supported = {"KHR_draco_mesh_compression", "KHR_materials_emissive_strength",
                                                   "KHR_materials_diffuse_transmission", "KHR_materials_unlit"};
   for (const std::string& ext : r.model.extensionsRequired)
-    if (!supported.count(ext)) return Status::error(path + ": requires extension " + ext + ", which lumitex does not support");
+    if (!supported.count(ext) && !(opt.shown_output && ext == "EXT_texture_webp")) return Status::error(path + ": requires extension " + ext + ", which lumitex does not support");
 
   std::vector<int> roots;
   int sc = r.model.defaultScene >= 0 ? r.model.defaultScene : (r.model.scenes.empty() ? -1 : 0);

@@ -69,7 +69,8 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
                          const GltfWriteOptions& opt, GltfWriteStats* stats) {
   GltfBuilder g;
   const OutputFrame frame = output_frame(baked);
-  const double pos_tol = position_tolerance_m(frame), uv_tol = uv_tolerance(baked);
+  double pos_tol = position_tolerance_m(frame);
+  const double uv_tol = uv_tolerance(baked);
   int max_atlas = 1;
   for (int s : baked.atlas_sizes) max_atlas = std::max(max_atlas, s);
   GltfWriteStats st;
@@ -123,6 +124,13 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   ds.position_bits = quantization_bits(pos_range, pos_tol / std::sqrt(3.0));
   ds.uv_bits = quantization_bits(uv_range, uv_tol);
   ds.speed = opt.draco_speed;
+  // Bits given by the user (trade-off sweeps): the check below then allows the
+  // quantisation they imply.
+  if (opt.position_bits > 0) {
+    ds.position_bits = opt.position_bits;
+    pos_tol = std::max(pos_tol, std::sqrt(3.0) * pos_range / double(int64_t(1) << opt.position_bits));
+  }
+  if (opt.uv_bits > 0) ds.uv_bits = opt.uv_bits;
   if (opt.draco) {
     g.use_extension("KHR_draco_mesh_compression", true);
     st.position_bits = ds.position_bits;

@@ -17,6 +17,7 @@ struct GltfWriteOptions {
   bool draco = true;      // --no-draco writes plain accessors
   int draco_speed = 5;    // --draco-speed 0 (smallest) .. 10 (fastest)
   bool separate = false;  // --gltf-separate: .gltf + .bin + image files instead of one .glb
+  int position_bits = 0, uv_bits = 0;  // --draco-bits P,T: Draco quantisation instead of the tolerances' (0: automatic)
 };
 
 struct GltfWriteStats {

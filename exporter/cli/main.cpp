@@ -96,6 +96,8 @@ int main(int argc, char** argv) {
   job.gltf.separate = o.gltf_separate;
   job.gltf.draco = o.draco;
   job.gltf.draco_speed = o.draco_speed;
+  job.gltf.position_bits = o.draco_position_bits;
+  job.gltf.uv_bits = o.draco_uv_bits;
   job.baseline = o.baseline;
   job.read.allow_outside_uris = o.allow_outside_uris;
   job.read.max_memory_bytes = uint64_t(o.max_memory_gib * double(uint64_t(1) << 30));

@@ -46,6 +46,8 @@ const std::vector<Option>& options() {
        [](CliOptions& o, const std::string& v) { return integer("--gutter", v, 0, 64, &o.settings.pack.gutter); }},
       {"--texels-per-metre", "X", "lowest texel density of any chart (default 0: chosen per chart from the scene)",
        [](CliOptions& o, const std::string& v) { return number("--texels-per-metre", v, 0, 1e9, &o.settings.density.min_texels_per_metre); }},
+      {"--density-scale", "F", "multiply every chart's automatic density by F (default 1; for speed/error trade-offs)",
+       [](CliOptions& o, const std::string& v) { return number("--density-scale", v, 1e-3, 1e3, &o.settings.density.scale); }},
       {"--max-texels-per-metre", "X", "highest texel density of any chart (default 1000); clamps are reported",
        [](CliOptions& o, const std::string& v) { return number("--max-texels-per-metre", v, 1e-6, 1e9, &o.settings.density.max_texels_per_metre); }},
       {"--detail-tolerance", "LEVELS", "error the illumination's reconstruction may have, in 8-bit display levels (default 2); smaller means denser texels",
@@ -92,6 +94,13 @@ const std::vector<Option>& options() {
        [](CliOptions& o, const std::string&) { o.draco = false; return Status(); }},
       {"--draco-speed", "N", "glTF: Draco's speed setting, 0 (smallest) .. 10 (fastest) (default 5)",
        [](CliOptions& o, const std::string& v) { return integer("--draco-speed", v, 0, 10, &o.draco_speed); }},
+      {"--draco-bits", "P,T", "glTF: Draco quantisation bits for positions and texture coordinates (default: from the tolerances)",
+       [](CliOptions& o, const std::string& v) {
+         auto comma = v.find(',');
+         if (comma == std::string::npos) return Status::error("--draco-bits takes P,T (e.g. 14,12), not '" + v + "'");
+         LUMITEX_RETURN_IF_ERROR(integer("--draco-bits", v.substr(0, comma), 1, 30, &o.draco_position_bits));
+         return integer("--draco-bits", v.substr(comma + 1), 1, 30, &o.draco_uv_bits);
+       }},
       {"--image-format", "F", "atlas images: png (default), jpeg or webp (webp: glTF only, with EXT_texture_webp)",
        [](CliOptions& o, const std::string& v) {
          if (v != "png" && v != "jpeg" && v != "webp") return Status::error("--image-format takes png, jpeg or webp, not '" + v + "'");
@@ -275,6 +284,7 @@ StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
   if ((o.gltf_separate || !o.draco || o.draco_speed != 5) && !o.write_gltf)
     return Status::error("--gltf-separate, --no-draco and --draco-speed apply to glTF output, which --formats leaves out");
   if (!o.draco && o.draco_speed != 5) return Status::error("--draco-speed contradicts --no-draco");
+  if (!o.draco && o.draco_position_bits > 0) return Status::error("--draco-bits contradicts --no-draco");
   if (o.image_format == "webp" && o.write_vrml)
     return Status::error("--image-format webp: VRML97 browsers read PNG and JPEG only; use --formats gltf for WebP");
   if (o.image_quality > 0 && o.image_format == "png") return Status::error("--image-quality applies to --image-format jpeg or webp (PNG is lossless)");

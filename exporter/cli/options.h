@@ -19,6 +19,7 @@ struct CliOptions {
   bool write_vrml = true, write_gltf = true;  // --formats
   bool gzip = false, gltf_separate = false, draco = true;
   int draco_speed = 5;
+  int draco_position_bits = 0, draco_uv_bits = 0;  // --draco-bits
   std::string image_format = "png";
   int image_quality = -1;                      // -1: not given (90)
   bool baseline = false;
