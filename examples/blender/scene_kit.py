@@ -45,8 +45,15 @@ def wood_texture(path, size):
     base = np.stack([0.55 + 0.15 * grain, 0.36 + 0.10 * grain, 0.20 + 0.06 * grain], axis=-1)
     base *= (1.0 - 0.5 * seam)[..., None]
     rgba = np.concatenate([base, np.ones((size, size, 1), np.float32)], axis=-1)
+    return _save_image(path, size, rgba)
+
+
+def _save_image(path, size, rgba):
+    """Saves float RGBA (sRGB-encoded values, as a PNG holds them) as a PNG and
+    returns the image, now backed by that file."""
+    import numpy as np
     img = bpy.data.images.new(os.path.basename(path), size, size, alpha=False)
-    img.pixels.foreach_set(rgba.ravel())  # sRGB-encoded values, as a PNG holds them
+    img.pixels.foreach_set(rgba.astype(np.float32).ravel())
     img.filepath_raw = path
     img.file_format = 'PNG'
     img.save()
@@ -64,16 +71,8 @@ def tile_texture(path, size):
     groove = ((np.abs((x * 4.0) % 1.0 - 0.5) > 0.46) | (np.abs((y * 4.0) % 1.0 - 0.5) > 0.46)).astype(np.float32)
     speckle = rng.random((size, size)).astype(np.float32)
     v = 0.86 - 0.18 * (speckle > 0.82) - 0.45 * groove
-    rgba = np.stack([v, v * 0.98, v * 0.94, np.ones_like(v)], axis=-1).astype(np.float32)
-    img = bpy.data.images.new(os.path.basename(path), size, size, alpha=False)
-    img.pixels.foreach_set(rgba.ravel())
-    img.filepath_raw = path
-    img.file_format = 'PNG'
-    img.save()
-    img.filepath = path
-    img.source = 'FILE'
-    img.reload()
-    return img
+    rgba = np.stack([v, v * 0.98, v * 0.94, np.ones_like(v)], axis=-1)
+    return _save_image(path, size, rgba)
 
 
 def material(name, color, image=None, emission=None, emission_strength=0.0, transmission=0.0):
@@ -99,21 +98,27 @@ def material(name, color, image=None, emission=None, emission_strength=0.0, tran
     return m
 
 
-def quad_object(name, corners, uvs, mat):
-    """One quad, corners counter-clockwise seen from the side its normal faces."""
+def _mesh_object(name, bm, faces, mat):
+    """An object from bmesh faces, each a list of (vertex, uv) corners, counter-
+    clockwise seen from the side its normal faces."""
     me = bpy.data.meshes.new(name)
-    bm = bmesh.new()
-    vs = [bm.verts.new(c) for c in corners]
-    f = bm.faces.new(vs)
     uv = bm.loops.layers.uv.new("UVMap")
-    for loop, t in zip(f.loops, uvs):
-        loop[uv].uv = t
+    for corners in faces:
+        f = bm.faces.new([v for v, _ in corners])
+        for loop, (_, t) in zip(f.loops, corners):
+            loop[uv].uv = t
     bm.to_mesh(me)
     bm.free()
     me.materials.append(mat)
     ob = bpy.data.objects.new(name, me)
     bpy.context.scene.collection.objects.link(ob)
     return ob
+
+
+def quad_object(name, corners, uvs, mat):
+    """One quad, corners counter-clockwise seen from the side its normal faces."""
+    bm = bmesh.new()
+    return _mesh_object(name, bm, [list(zip([bm.verts.new(c) for c in corners], uvs))], mat)
 
 
 def room(w, d, h, floor_mat, wall_mat, ceiling_mat, floor_uv_scale=1.0, ceiling_uv_scale=None):
@@ -137,7 +142,6 @@ def box(name, centre, size, mat, open_top=False):
     """An axis-aligned box standing on z = centre.z, normals outward, no bottom."""
     cx, cy, z0 = centre
     sx, sy, sz = size[0] / 2, size[1] / 2, size[2]
-    me = bpy.data.meshes.new(name)
     bm = bmesh.new()
     v = {}
     for i, x in enumerate((cx - sx, cx + sx)):
@@ -152,17 +156,8 @@ def box(name, centre, size, mat, open_top=False):
     ]
     if not open_top:
         faces.append([v[0, 0, 1], v[1, 0, 1], v[1, 1, 1], v[0, 1, 1]])  # +z
-    uv = bm.loops.layers.uv.new("UVMap")
-    for fv in faces:
-        f = bm.faces.new(fv)
-        for loop, t in zip(f.loops, [(0, 0), (1, 0), (1, 1), (0, 1)]):
-            loop[uv].uv = t
-    bm.to_mesh(me)
-    bm.free()
-    me.materials.append(mat)
-    ob = bpy.data.objects.new(name, me)
-    bpy.context.scene.collection.objects.link(ob)
-    return ob
+    square = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    return _mesh_object(name, bm, [list(zip(fv, square)) for fv in faces], mat)
 
 
 def _aim(ob, target):

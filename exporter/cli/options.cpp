@@ -172,28 +172,54 @@ std::string help_text() {
 
 namespace {
 
-StatusOr<CliOptions> parse_tonemap_command(int argc, const char* const* argv) {
-  CliOptions o;
-  o.command = "tonemap";
-  std::vector<std::string> positional;
+// The small commands (tonemap, measure): their own short option tables.
+struct SubOption {
+  std::vector<std::string> names;
+  bool takes_value;
+  std::function<Status(CliOptions&, const std::string&)> apply;
+};
+
+Status parse_subcommand(int argc, const char* const* argv, const std::string& command, const std::vector<SubOption>& table,
+                        CliOptions& o, std::vector<std::string>* positional) {
+  o.command = command;
+  std::string known;
+  for (const SubOption& op : table) known += (known.empty() ? "" : ", ") + op.names[0];
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    auto value = [&](std::string* out) -> Status {
-      if (i + 1 >= argc) return Status::error(a + " needs a value");
-      *out = argv[++i];
-      return Status();
-    };
-    if (a == "--like") { LUMITEX_RETURN_IF_ERROR(value(&o.like_report)); }
-    else if (a == "-o" || a == "--output") { LUMITEX_RETURN_IF_ERROR(value(&o.output)); }
-    else if (a == "--scale") {
-      std::string v;
-      LUMITEX_RETURN_IF_ERROR(value(&v));
-      LUMITEX_RETURN_IF_ERROR(number("--scale", v, 1e-30, 1e30, &o.tonemap_scale));
-    } else if (a == "--quiet" || a == "-q") { o.quiet = true; }
-    else if (a == "--help" || a == "-h") { o.help = true; return o; }
-    else if (a.size() > 1 && a[0] == '-') return Status::error("unknown option " + a + " for tonemap (it takes --like, -o, --scale, --quiet)");
-    else positional.push_back(a);
+    if (a == "--help" || a == "-h") { o.help = true; return Status(); }
+    const SubOption* found = nullptr;
+    for (const SubOption& op : table)
+      for (const std::string& n : op.names)
+        if (a == n) found = &op;
+    if (found) {
+      std::string value;
+      if (found->takes_value) {
+        if (i + 1 >= argc) return Status::error(a + " needs a value");
+        value = argv[++i];
+      }
+      LUMITEX_RETURN_IF_ERROR(found->apply(o, value));
+    } else if (a.size() > 1 && a[0] == '-') {
+      return Status::error("unknown option " + a + " for " + command + " (it takes " + known + ")");
+    } else {
+      positional->push_back(a);
+    }
   }
+  return Status();
+}
+
+Status set_quiet(CliOptions& o, const std::string&) { o.quiet = true; return Status(); }
+
+StatusOr<CliOptions> parse_tonemap_command(int argc, const char* const* argv) {
+  static const std::vector<SubOption> table = {
+      {{"--like"}, true, [](CliOptions& o, const std::string& v) { o.like_report = v; return Status(); }},
+      {{"-o", "--output"}, true, [](CliOptions& o, const std::string& v) { o.output = v; return Status(); }},
+      {{"--scale"}, true, [](CliOptions& o, const std::string& v) { return number("--scale", v, 1e-30, 1e30, &o.tonemap_scale); }},
+      {{"--quiet", "-q"}, false, set_quiet},
+  };
+  CliOptions o;
+  std::vector<std::string> positional;
+  LUMITEX_RETURN_IF_ERROR(parse_subcommand(argc, argv, "tonemap", table, o, &positional));
+  if (o.help) return o;
   if (positional.size() != 1) return Status::error("tonemap takes exactly one input image");
   o.input = positional[0];
   if (o.like_report.empty()) return Status::error("tonemap needs --like OUTDIR/<stem>.report.json");
@@ -202,29 +228,17 @@ StatusOr<CliOptions> parse_tonemap_command(int argc, const char* const* argv) {
 }
 
 StatusOr<CliOptions> parse_measure_command(int argc, const char* const* argv) {
+  static const std::vector<SubOption> table = {
+      {{"--samples"}, true, [](CliOptions& o, const std::string& v) { return number("--samples", v, 1, 1e9, &o.measure_samples); }},
+      {{"--lights"}, true, [](CliOptions& o, const std::string& v) { o.lights_json = v; return Status(); }},
+      {{"--json"}, true, [](CliOptions& o, const std::string& v) { o.json_out = v; return Status(); }},
+      {{"--allow-outside-uris"}, false, [](CliOptions& o, const std::string&) { o.allow_outside_uris = true; return Status(); }},
+      {{"--quiet", "-q"}, false, set_quiet},
+  };
   CliOptions o;
-  o.command = "measure";
   std::vector<std::string> positional;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* out) -> Status {
-      if (i + 1 >= argc) return Status::error(a + " needs a value");
-      *out = argv[++i];
-      return Status();
-    };
-    if (a == "--lights") { LUMITEX_RETURN_IF_ERROR(value(&o.lights_json)); }
-    else if (a == "--json") { LUMITEX_RETURN_IF_ERROR(value(&o.json_out)); }
-    else if (a == "--samples") {
-      std::string v;
-      LUMITEX_RETURN_IF_ERROR(value(&v));
-      LUMITEX_RETURN_IF_ERROR(number("--samples", v, 1, 1e9, &o.measure_samples));
-    } else if (a == "--allow-outside-uris") { o.allow_outside_uris = true; }
-    else if (a == "--quiet" || a == "-q") { o.quiet = true; }
-    else if (a == "--help" || a == "-h") { o.help = true; return o; }
-    else if (a.size() > 1 && a[0] == '-')
-      return Status::error("unknown option " + a + " for measure (it takes --samples, --lights, --json, --allow-outside-uris, --quiet)");
-    else positional.push_back(a);
-  }
+  LUMITEX_RETURN_IF_ERROR(parse_subcommand(argc, argv, "measure", table, o, &positional));
+  if (o.help) return o;
   if (positional.size() != 2) return Status::error("measure takes the export's input and its output folder: lumitex measure IN.gltf OUTDIR");
   o.input = positional[0];
   o.output = positional[1];
