@@ -209,7 +209,8 @@ TEST(HardCases, IlluminanceFromAMicroluxToTenMegalux) {
   Result r = run(d, "decades");
   expect_within(r, 1.0, 3.0, 3.0, "1e-6 .. 1e7 lux");
   EXPECT_GT(r.report["scene_statistics"]["max_lux"].get<double>(), 9e6);
-  // Display values rise with the illuminance (measured: exact values agree).
+  // Fourteen decades under one tone curve: the glTF output stays within 3
+  // levels of the exact value everywhere.
   EXPECT_LE(r.measure["outputs"]["gltf"]["all"]["max"].get<double>(), 3.0);
 }
 
@@ -268,7 +269,6 @@ TEST(HardCases, TextureCoordinatesOutsideTheUnitSquareWithEachWrapMode) {
       uint8_t* p = &ramp[3 * (y * 32 + x)];
       p[0] = uint8_t(40 + 6 * x); p[1] = uint8_t(40 + 6 * y); p[2] = 120;
     }
-  std::vector<double> means;
   for (int wrap : {10497, 33071, 33648}) {
     test::GltfDoc d;
     int tex = add_texture(d, 32, 32, ramp, wrap, wrap);
@@ -283,7 +283,6 @@ TEST(HardCases, TextureCoordinatesOutsideTheUnitSquareWithEachWrapMode) {
     // is a jump from the ramp's end to its start, sharp at any density.
     expect_within(r, wrap == 10497 ? 3.0 : 1.0, wrap == 10497 ? 80.0 : 5.0, wrap == 10497 ? 200.0 : 12.0,
                   "wrap " + std::to_string(wrap));
-    means.push_back(r.measure["outputs"]["gltf"]["all"]["mean"].get<double>());
   }
 }
 
