@@ -80,6 +80,98 @@ void set_texture_footprint(const Scene& scene, const SurfaceTriangle& st, const 
   shader.set_footprint(uv_area2 > 0 ? px_area2 / uv_area2 : 0.0);
 }
 
+// The values of a chart's edge texels, after every triangle is rasterized:
+// those touched but owned by none (state kEdge), and the ring of empty texels
+// within one texel of a touched or owned one (a viewer's bilinear footprint of
+// a point on the chart reaches that far). Each takes the value at the nearest
+// point of the nearest triangle (ties to the lowest triangle index, so the
+// bytes do not depend on anything but the chart).
+void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c, BakeQuantity quantity,
+                     const std::vector<FixedTriangle>& fixed, ChartTexels* out) {
+  const int W = out->width, H = out->height;
+  std::vector<uint8_t>& state = out->state;
+  // The ring: a 3x3 dilation of the non-empty texels, one row at a time
+  // (the column OR of three rows, then three neighbours along the row).
+  std::vector<uint32_t> ring;
+  std::vector<uint8_t> column(size_t(W) + 2, 0);
+  for (int y = 0; y < H; ++y) {
+    const uint8_t* up = y > 0 ? &state[size_t(y - 1) * W] : nullptr;
+    const uint8_t* mid = &state[size_t(y) * W];
+    const uint8_t* down = y + 1 < H ? &state[size_t(y + 1) * W] : nullptr;
+    uint8_t* col = column.data() + 1;  // col[-1] and col[W] stay 0
+    for (int x = 0; x < W; ++x) col[x] = uint8_t(mid[x] | (up ? up[x] : 0) | (down ? down[x] : 0));
+    for (int x = 0; x < W; ++x)
+      if (mid[x] == kEmpty && (col[x - 1] | col[x] | col[x + 1])) ring.push_back(uint32_t(size_t(y) * W + x));
+  }
+  for (uint32_t i : ring) state[i] = kEdge;
+
+  // Triangles by 8x8-texel cell, each under its box widened by 3 texels: an
+  // edge texel is at most 2.2 texels from its nearest triangle (within one texel
+  // of a texel whose square meets it).
+  constexpr int kCell = 8;
+  constexpr double kReach = 3.0;
+  const int gw = (W + kCell - 1) / kCell, gh = (H + kCell - 1) / kCell;
+  const double s = 1.0 / double(kSubpixel);
+  struct Box { double x0, y0, x1, y1; };
+  std::vector<Box> box(fixed.size());
+  std::vector<uint32_t> cell_start(size_t(gw) * gh + 1, 0), cell_tri;
+  auto cells_of = [&](const Box& b, int* cx0, int* cy0, int* cx1, int* cy1) {
+    *cx0 = std::clamp(int(std::floor(b.x0 / kCell)), 0, gw - 1);
+    *cx1 = std::clamp(int(std::floor(b.x1 / kCell)), 0, gw - 1);
+    *cy0 = std::clamp(int(std::floor(b.y0 / kCell)), 0, gh - 1);
+    *cy1 = std::clamp(int(std::floor(b.y1 / kCell)), 0, gh - 1);
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<uint32_t> fill;
+    if (pass == 1) {
+      for (size_t k = 1; k < cell_start.size(); ++k) cell_start[k] += cell_start[k - 1];
+      cell_tri.resize(cell_start.back());
+      fill.assign(cell_start.begin(), cell_start.end() - 1);
+    }
+    for (size_t t = 0; t < fixed.size(); ++t) {
+      const FixedTriangle& f = fixed[t];
+      if (doubled_area(f) == 0) continue;  // sampled directly (degenerate in uv)
+      if (pass == 0) {
+        box[t] = {std::min({f.x[0], f.x[1], f.x[2]}) * s - kReach, std::min({f.y[0], f.y[1], f.y[2]}) * s - kReach,
+                  std::max({f.x[0], f.x[1], f.x[2]}) * s + kReach, std::max({f.y[0], f.y[1], f.y[2]}) * s + kReach};
+      }
+      int cx0, cy0, cx1, cy1;
+      cells_of(box[t], &cx0, &cy0, &cx1, &cy1);
+      for (int cy = cy0; cy <= cy1; ++cy)
+        for (int cx = cx0; cx <= cx1; ++cx) {
+          const size_t cell = size_t(cy) * gw + cx;
+          if (pass == 0) ++cell_start[cell + 1];
+          else cell_tri[fill[cell]++] = uint32_t(t);
+        }
+    }
+  }
+
+  for (size_t i = 0; i < state.size(); ++i) {
+    if (state[i] != kEdge) continue;
+    const double px = double(i % W) + 0.5, py = double(i / W) + 0.5;
+    const size_t cell = size_t(int(py) / kCell) * gw + size_t(int(px) / kCell);
+    double best = std::numeric_limits<double>::max(), b1 = 0, b2 = 0;
+    uint32_t best_t = UINT32_MAX;
+    for (uint32_t k = cell_start[cell]; k < cell_start[cell + 1]; ++k) {
+      const uint32_t t = cell_tri[k];
+      const Box& b = box[t];
+      if (px < b.x0 || px > b.x1 || py < b.y0 || py > b.y1) continue;
+      double c1, c2;
+      const double d2 = nearest_on_triangle(fixed[t], make_plane(fixed[t]), px, py, &c1, &c2);
+      if (d2 < best) { best = d2; best_t = t; b1 = c1; b2 = c2; if (d2 == 0.0) break; }
+    }
+    if (best_t == UINT32_MAX) { state[i] = kEmpty; continue; }  // no triangle within reach
+    const SurfaceTriangle& st = surface.triangles[c.triangles[best_t]];
+    TriangleShader shader(scene, st, c.side, quantity);
+    set_texture_footprint(scene, st, fixed[best_t], shader);
+    out->value[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+  }
+  for (uint8_t v : state) {
+    if (v == kOwned) ++out->owned;
+    else if (v == kEdge) ++out->edge;
+  }
+}
+
 }  // namespace
 
 void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& c, int gutter, BakeQuantity quantity,
@@ -104,10 +196,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
     return;
   }
   std::vector<FixedTriangle> fixed = chart_triangles_fixed(c, gutter);
-  // Touched texels whose centre no triangle owns: the nearest triangle so far.
   std::vector<size_t> degenerate;  // triangles with area in space but none at 1/256 texel
-  std::vector<float> edge_d2;
-  std::vector<uint32_t> edge_tri;
 
   for (size_t t = 0; t < c.triangles.size(); ++t) {
     const FixedTriangle& f = fixed[t];
@@ -127,27 +216,6 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
     const glm::vec3 a_0 = shader.color_factor(0), a_1 = shader.color_factor(1) - a_0, a_2 = shader.color_factor(2) - a_0;
     const glm::vec3 a_dx = float(pl.b1x) * a_1 + float(pl.b2x) * a_2, a_dy = float(pl.b1y) * a_1 + float(pl.b2y) * a_2;
 
-    int prev_y = -2, prev_b = 0, prev_e = 0;
-    auto edge_span = [&](int y, int b, int e) {
-      if (y < 0 || y >= H) return;
-      const double cy_e = y + 0.5;
-      uint8_t* st = &out->state[size_t(y) * W];
-      for (int i = std::max(b, 0); i < std::min(e, W); ++i) {
-        if (st[i] == kOwned) continue;
-        double b1, b2;
-        double d2v = nearest_on_triangle(f, pl, i + 0.5, cy_e, &b1, &b2);
-        size_t idx = size_t(y) * W + size_t(i);
-        if (edge_d2.empty()) {
-          edge_d2.assign(size_t(W) * H, std::numeric_limits<float>::max());
-          edge_tri.assign(size_t(W) * H, 0);
-        }
-        if (float(d2v) < edge_d2[idx]) {
-          edge_d2[idx] = float(d2v);
-          edge_tri[idx] = uint32_t(t);
-          st[i] = kEdge;
-        }
-      }
-    };
     rasterize(f, W, H, [&](const RowSpans& r) {
       const double cy = r.y + 0.5;
       glm::vec3* row = &out->value[size_t(r.y) * W];
@@ -179,51 +247,14 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           }
         }
       }
-      // Touched but not owned here, or within one texel of a touched texel (a
-      // viewer's bilinear footprint of any point of the triangle reaches that
-      // far): a candidate for the value at the nearest point of the triangle.
-      const int ext_b = std::max(r.touch_begin - 1, 0), ext_e = std::min(r.touch_end + 1, W);
-      if (r.own_begin < r.own_end) {
-        edge_span(r.y, ext_b, r.own_begin);
-        edge_span(r.y, r.own_end, ext_e);
-      } else {
-        edge_span(r.y, ext_b, ext_e);
-      }
-      // The row above: what this row's reach adds to the previous row's.
-      if (r.y > 0) {
-        if (prev_y == r.y - 1) {
-          edge_span(r.y - 1, ext_b, std::min(ext_e, prev_b));
-          edge_span(r.y - 1, std::max(ext_b, prev_e), ext_e);
-        } else {
-          edge_span(r.y - 1, ext_b, ext_e);
-        }
-      }
-      // This row: what the previous row's reach adds beyond this row's own.
-      if (prev_y == r.y - 1) {
-        edge_span(r.y, prev_b, std::min(prev_e, ext_b));
-        edge_span(r.y, std::max(prev_b, ext_e), prev_e);
-      }
-      prev_y = r.y;
-      prev_b = ext_b;
-      prev_e = ext_e;
+      // Touched but not (yet) owned: an edge texel unless a later triangle owns it.
+      for (int i = r.touch_begin; i < r.own_begin; ++i)
+        if (state[i] == kEmpty) state[i] = kEdge;
+      for (int i = std::max(r.own_end, r.touch_begin); i < r.touch_end; ++i)
+        if (state[i] == kEmpty) state[i] = kEdge;
     });
-    if (prev_y >= 0) edge_span(prev_y + 1, prev_b, prev_e);  // the row below the last
   }
-  // Owned texels counted; edge texels take the nearest point of their nearest triangle.
-  for (size_t i = 0; i < out->state.size(); ++i) {
-    if (out->state[i] == kOwned) { ++out->owned; continue; }
-    if (out->state[i] != kEdge) continue;
-    ++out->edge;
-    uint32_t t = edge_tri[i];
-    const FixedTriangle& f = fixed[t];
-    BaryPlane pl = make_plane(f);
-    double b1, b2;
-    nearest_on_triangle(f, pl, double(i % W) + 0.5, double(i / W) + 0.5, &b1, &b2);
-    const SurfaceTriangle& st = surface.triangles[c.triangles[t]];
-    TriangleShader shader(scene, st, c.side, quantity);
-    set_texture_footprint(scene, st, f, shader);
-    out->value[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
-  }
+  set_edge_values(scene, surface, c, quantity, fixed, out);
   // A triangle thinner than the fixed-point grid (a sliver 1 mm wide at a
   // density of texels per kilometre) has no area to rasterize, but a viewer
   // still samples the texels along it: those still empty take its value at
