@@ -82,6 +82,7 @@ add_library(lumitex_formats STATIC
   formats/gltf_writer.cpp
   formats/vrml_writer.cpp
   formats/baseline_writer.cpp
+  formats/lightmap_scene_writer.cpp
   formats/tonemap_job.cpp
   formats/vrml_reader.cpp
   formats/measure_job.cpp)

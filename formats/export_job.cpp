@@ -12,6 +12,7 @@
 #include "formats/false_color_table.h"
 #include "formats/gltf_reader.h"
 #include "formats/image_io.h"
+#include "formats/lightmap_scene_writer.h"
 #include "formats/output_dir.h"
 #include "formats/report_json.h"
 
@@ -112,7 +113,7 @@ ExportOutcome run_export(const ExportJob& job) {
     if (!s.ok()) return fail(JobFailure::Output, s);
   }
   // The scene files are independent of each other: written concurrently.
-  std::string vrml_path, gltf_path, bin_path, baseline_path;
+  std::string vrml_path, gltf_path, bin_path, baseline_path, lightmap_path;
   const std::string bin = stem + ".bin";
   if (job.write_vrml) {
     files.vrml = stem + (job.vrml.gzip ? ".wrz" : ".wrl");
@@ -128,9 +129,13 @@ ExportOutcome run_export(const ExportJob& job) {
     files.baseline = stem + ".vertexcolor.glb";
     baseline_path = dir.path_for(files.baseline);
   }
+  if (job.lightmap_scene) {
+    files.lightmap_scene = stem + ".lightmap.glb";
+    lightmap_path = dir.path_for(files.lightmap_scene);
+  }
   log("writing the scene files");
-  Status s_vrml, s_gltf, s_base;
-  double t_vrml = 0, t_gltf = 0, t_base = 0;
+  Status s_vrml, s_gltf, s_base, s_lightmap;
+  double t_vrml = 0, t_gltf = 0, t_base = 0, t_lightmap = 0;
   auto run = [&](double* t, Status* s, auto&& write) {
     auto t0 = std::chrono::steady_clock::now();
     *s = write();
@@ -139,12 +144,14 @@ ExportOutcome run_export(const ExportJob& job) {
   tbb::parallel_invoke(
       [&] { if (job.write_vrml) run(&t_vrml, &s_vrml, [&] { return write_vrml_output(scene, baked, atlas_files, vrml_path, job.vrml, &files.vrml_stats); }); },
       [&] { if (job.write_gltf) run(&t_gltf, &s_gltf, [&] { return write_gltf_output(scene, baked, atlas_files, gltf_path, bin_path, bin, job.gltf, &files.gltf_stats); }); },
-      [&] { if (job.baseline) run(&t_base, &s_base, [&] { return write_vertex_color_baseline(scene, baked, baseline_path, &files.baseline_stats); }); });
-  for (const Status* s : {&s_vrml, &s_gltf, &s_base})
+      [&] { if (job.baseline) run(&t_base, &s_base, [&] { return write_vertex_color_baseline(scene, baked, baseline_path, &files.baseline_stats); }); },
+      [&] { if (job.lightmap_scene) run(&t_lightmap, &s_lightmap, [&] { return write_lightmap_scene(scene, baked, settings.pack.gutter, lightmap_path); }); });
+  for (const Status* s : {&s_vrml, &s_gltf, &s_base, &s_lightmap})
     if (!s->ok()) return fail(JobFailure::Output, *s);
   if (job.write_vrml) baked.report.timings_s.emplace_back("write_vrml_concurrent", t_vrml);
   if (job.write_gltf) baked.report.timings_s.emplace_back("write_gltf_concurrent", t_gltf);
   if (job.baseline) baked.report.timings_s.emplace_back("write_baseline_concurrent", t_base);
+  if (job.lightmap_scene) baked.report.timings_s.emplace_back("write_lightmap_scene_concurrent", t_lightmap);
   for (const std::string& n : dir.names())
     files.bytes.emplace_back(n, std::filesystem::file_size(dir.tmp_path(n)));
   std::string report_name = stem + ".report.json";

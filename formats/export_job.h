@@ -24,6 +24,7 @@ struct ExportJob {
   VrmlWriteOptions vrml;
   GltfWriteOptions gltf;
   bool baseline = false;           // --baseline vertex-color
+  bool lightmap_scene = false;     // --lightmap-scene: <stem>.lightmap.glb for other bakers
   ReadOptions read;
   std::function<void(const std::string& line)> log;  // progress lines; may be empty
 };

@@ -93,17 +93,19 @@ Status write_image_rgb(const std::string& path, int w, int h, const uint8_t* rgb
   return Status();
 }
 
-StatusOr<std::vector<uint8_t>> encode_png_rgb(int w, int h, const uint8_t* rgb) {
+StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint8_t* px) {
   std::vector<unsigned char> bytes;
   Filesystem::IOVecOutput vec(bytes);
   auto out = ImageOutput::create("png");
   if (!out || !out->set_ioproxy(&vec)) return Status::error("cannot create an in-memory PNG writer");
-  ImageSpec spec(w, h, 3, TypeDesc::UINT8);
+  ImageSpec spec(w, h, channels, TypeDesc::UINT8);
   spec.attribute("png:compressionLevel", 6);
-  if (!out->open("memory.png", spec) || !out->write_image(TypeDesc::UINT8, rgb) || !out->close())
+  if (!out->open("memory.png", spec) || !out->write_image(TypeDesc::UINT8, px) || !out->close())
     return Status::error("PNG encode failed: " + out->geterror());
   return std::vector<uint8_t>(bytes.begin(), bytes.end());
 }
+
+StatusOr<std::vector<uint8_t>> encode_png_rgb(int w, int h, const uint8_t* rgb) { return encode_png(w, h, 3, rgb); }
 
 StatusOr<RgbImage> read_image_rgb8(const std::string& path) {
   auto in = ImageInput::open(path);

@@ -37,7 +37,8 @@ struct ImageWriteOptions {
 };
 Status write_image_rgb(const std::string& path, int width, int height, const uint8_t* rgb, const ImageWriteOptions& options);
 
-// Encodes 8-bit RGB as PNG bytes in memory.
+// Encodes 8-bit pixels (1..4 channels, interleaved) as PNG bytes in memory.
+StatusOr<std::vector<uint8_t>> encode_png(int width, int height, int channels, const uint8_t* pixels);
 StatusOr<std::vector<uint8_t>> encode_png_rgb(int width, int height, const uint8_t* rgb);
 
 // Writes 8-bit RGB as PNG.

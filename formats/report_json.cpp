@@ -53,6 +53,7 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
                             {"measured", "by decoding the written Draco data"}};
     outputs["gltf"] = gj;
   }
+  if (!files.lightmap_scene.empty()) outputs["lightmap_scene"] = {{"file", files.lightmap_scene}};
   if (!files.baseline.empty())
     outputs["vertex_color_baseline"] = {{"file", files.baseline}, {"triangles", files.baseline_stats.triangles},
                                         {"vertices", files.baseline_stats.vertices}};

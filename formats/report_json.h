@@ -22,6 +22,7 @@ struct ReportFiles {
   GltfWriteStats gltf_stats;
   bool draco = false;
   BaselineStats baseline_stats;
+  std::string lightmap_scene;        // --lightmap-scene, or empty
 };
 
 // The whole report as a JSON document (pretty-printed, keys in a fixed order).

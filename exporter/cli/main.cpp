@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
   job.gltf.position_bits = o.draco_position_bits;
   job.gltf.uv_bits = o.draco_uv_bits;
   job.baseline = o.baseline;
+  job.lightmap_scene = o.lightmap_scene;
   job.read.allow_outside_uris = o.allow_outside_uris;
   job.read.max_memory_bytes = uint64_t(o.max_memory_gib * double(uint64_t(1) << 30));
   if (!o.quiet) job.log = [](const std::string& line) { std::cerr << "lumitex: " << line << "\n"; };

@@ -113,6 +113,8 @@ const std::vector<Option>& options() {
        [](CliOptions& o, const std::string& v) {
          if (v != "vertex-color") return Status::error("--baseline takes vertex-color, not '" + v + "'");
          o.baseline = true; return Status(); }},
+      {"--lightmap-scene", nullptr, "also write <stem>.lightmap.glb: the input on these atlases (atlas uv in TEXCOORD_1, illuminance per corner), for baking them in another tool",
+       [](CliOptions& o, const std::string&) { o.lightmap_scene = true; return Status(); }},
       {"--chart-cone", "DEG", "a generated chart keeps its normals within this angle of its first triangle's, 1..89 (default 30)",
        [](CliOptions& o, const std::string& v) { return number("--chart-cone", v, 1, 89, &o.settings.charts.cone_degrees); }},
       {"--ignore-texcoord-1", nullptr, "build charts from the geometry even where TEXCOORD_1 exists",
@@ -143,7 +145,8 @@ std::string help_text() {
        "  <stem>.wrl             VRML97 (.wrz with --gzip)\n"
        "  <stem>.glb             glTF 2.0, unlit, Draco-compressed (.gltf + .bin with --gltf-separate)\n"
        "  <stem>.report.json     what was done and measured\n"
-       "  <stem>_legend.png      with --false-color; <stem>.vertexcolor.glb with --baseline\n\n"
+       "  <stem>_legend.png      with --false-color; <stem>.vertexcolor.glb with --baseline;\n"
+       "  <stem>.lightmap.glb    with --lightmap-scene\n\n"
        "       lumitex tonemap IMAGE.exr --like OUTDIR/<stem>.report.json -o IMAGE.png [--scale NITS]\n\n"
        "Maps a linear image (a path-traced reference) to 8-bit sRGB with exactly the tone\n"
        "mapping (or false colour) that export used; --scale gives nits per image unit\n"

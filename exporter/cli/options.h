@@ -23,6 +23,7 @@ struct CliOptions {
   std::string image_format = "png";
   int image_quality = -1;                      // -1: not given (90)
   bool baseline = false;
+  bool lightmap_scene = false;
   bool allow_outside_uris = false;
   double max_memory_gib = 8.0;
   bool quiet = false;
