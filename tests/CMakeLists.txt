@@ -19,7 +19,8 @@ add_executable(lumitex_tests
   test_tonemap_cli.cpp
   test_measure.cpp
   test_hard_cases.cpp
-  test_seams.cpp)
+  test_seams.cpp
+  test_lightmap_scene.cpp)
 target_link_libraries(lumitex_tests PRIVATE lumitex_cli lumitex_formats draco::draco ZLIB::ZLIB nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main PkgConfig::OIIO ${CMAKE_DL_LIBS})
 target_compile_definitions(lumitex_tests PRIVATE
   LUMITEX_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LUMITEX_BINARY="$<TARGET_FILE:lumitex>" LUMITEX_EXTERN_DRACO="$<TARGET_FILE:extern_draco>")
@@ -36,7 +37,9 @@ if(LUMITEX_BLENDER)
     add_test(NAME blender_render_${scene}
              COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/render_check.sh ${scene} ${CMAKE_BINARY_DIR})
   endforeach()
-  set_tests_properties(blender_calibration blender_render_spot_room blender_render_indirect_room
+  add_test(NAME blender_bake_peer
+           COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/bake_peer_check.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(blender_calibration blender_render_spot_room blender_render_indirect_room blender_bake_peer
                        PROPERTIES LABELS blender TIMEOUT 600)
 else()
   add_test(NAME blender_missing COMMAND sh -c "echo 'blender not found: apt-get install blender python3-numpy python3-pil'; exit 1")

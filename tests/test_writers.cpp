@@ -216,16 +216,16 @@ TEST(Writers, GzipIsThePlainFileCompressed) {
 TEST(Writers, KhronosValidatorAcceptsEveryGltfOutput) {
   std::string files;
   for (const char* ex : {"spot_room", "lit_panel"}) {
-    std::string a = export_example(ex, "--baseline vertex-color", "val_glb");
+    std::string a = export_example(ex, "--baseline vertex-color --lightmap-scene", "val_glb");
     std::string b = export_example(ex, "--gltf-separate --no-draco --formats gltf", "val_sep");
-    files += " " + a + "/scene.glb " + a + "/scene.vertexcolor.glb " + b + "/scene.gltf";
+    files += " " + a + "/scene.glb " + a + "/scene.vertexcolor.glb " + a + "/scene.lightmap.glb " + b + "/scene.gltf";
   }
   std::string log = test::temp_dir("validator") + "/out.txt";
   std::string cmd = "LUMITEX_NPM_TOOLS=" + test::source_path(".npm-tools") + " node " + test::source_path("tests/gltf_validate.js") + files + " > " + log + " 2>&1";
   int rc = std::system(cmd.c_str());
   std::string out = slurp(log);
   EXPECT_EQ(rc, 0) << "glTF-Validator (installed by scripts/test.sh into .npm-tools/) reported:\n" << out;
-  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 6) << out;  // one line per file: all ran
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 8) << out;  // one line per file: all ran
 }
 
 TEST(Writers, Tovrmlx3dReadsTheVrmlWithoutWarnings) {

@@ -3,7 +3,7 @@
 baseline: time, bytes and error in one table (docs/BENCHMARKS.md).
 
     /usr/bin/python3 scripts/bench/blender_peer.py [--runs 3] [--samples 1,16]
-        [--work /tmp/lumitex-peer] [--scenes spot_room,lit_panel,blender_spot_room,boxes_100k]
+        [--work /tmp/lumitex-peer] [--scenes spot_room,lit_panel,blender_spot_room,boxes_100k,boxes_100k_50]
         [--out docs] [--lumitex build/lumitex] [--bench build/lumitex_bench]
 
 For each scene:
@@ -69,13 +69,19 @@ def scene_input(name, work, lumitex_bench):
                  os.path.join(REPO, "scripts", "blender", "export_scene.py"), "--", gltf, "--samples", "64",
                  "--max-edge", "0.15" if scene == "indirect_room" else "0.1"])
         return gltf, None
-    if name == "boxes_100k":
-        d = os.path.join(work, name)
+    if name in ("boxes_100k", "boxes_100k_50"):
+        d = os.path.join(work, "boxes_100k")
         gltf = os.path.join(d, "scene.gltf")
         if not os.path.exists(gltf):
             run([lumitex_bench, "generate", "130", "8", "0", d])
         return gltf, None
     sys.exit("unknown scene '%s'" % name)
+
+
+# Export options per scene: boxes_100k_50 is the generated scene at the
+# benchmarks' fixed 50 texels per metre (3 atlases of 2048^2, as in the kernel
+# and whole-export tables); boxes_100k leaves the density to lumitex.
+EXTRA = {"boxes_100k_50": ["--texels-per-metre", "50", "--max-texels-per-metre", "50"]}
 
 
 def folder_bytes(d, names):
@@ -140,7 +146,7 @@ def main():
     out_docs = os.path.abspath(arg("--out", os.path.join(REPO, "docs")))
     lumitex = os.path.abspath(arg("--lumitex", os.path.join(REPO, "build", "lumitex")))
     bench = os.path.abspath(arg("--bench", os.path.join(REPO, "build", "lumitex_bench")))
-    scenes = arg("--scenes", "spot_room,lit_panel,blender_spot_room,boxes_100k").split(",")
+    scenes = arg("--scenes", "spot_room,lit_panel,blender_spot_room,boxes_100k,boxes_100k_50").split(",")
     bake_peer = os.path.join(REPO, "scripts", "blender", "bake_peer.py")
     os.makedirs(work, exist_ok=True)
     results = []
@@ -151,8 +157,9 @@ def main():
         os.makedirs(d)
         lt = os.path.join(d, "lumitex")
         print("== %s: lumitex export with the lightmap scene" % name, flush=True)
+        extra = EXTRA.get(name, [])
         run([lumitex, "export", scene, "-o", lt, "--formats", "gltf", "--gltf-separate", "--baseline", "vertex-color",
-             "--lightmap-scene", "--quiet"])
+             "--lightmap-scene", "--quiet"] + extra)
         stem = os.path.splitext(os.path.basename(scene))[0]
         report_path = os.path.join(lt, stem + ".report.json")
         with open(report_path) as f:
@@ -166,7 +173,7 @@ def main():
         for i in range(runs):
             t_dir = os.path.join(d, "timed")
             shutil.rmtree(t_dir, ignore_errors=True)
-            dt, _ = run([lumitex, "export", scene, "-o", t_dir, "--formats", "gltf", "--gltf-separate", "--quiet"])
+            dt, _ = run([lumitex, "export", scene, "-o", t_dir, "--formats", "gltf", "--gltf-separate", "--quiet"] + extra)
             lt_times.append(dt)
             with open(os.path.join(t_dir, stem + ".report.json")) as f:
                 lt_work.append(dict(json.load(f)["timings_s"])["total_wall"])
@@ -174,7 +181,7 @@ def main():
                 if open(os.path.join(t_dir, a), "rb").read() != open(os.path.join(lt, a), "rb").read():
                     sys.exit("%s: %s differs between runs (the output must be deterministic)" % (name, a))
         m_lt = measure(lumitex, scene, lt, lights, os.path.join(d, "measure_lumitex.json"))
-        row = {"scene": name, "triangles": report["input_triangles"], "atlases": len(atlases),
+        row = {"scene": name, "options": extra, "triangles": report["input_triangles"], "atlases": len(atlases),
                "atlas_sizes": [im["size"] for im in report["atlases"]["images"]], "texels": report["texels"],
                "lumitex": {"wall_s": lt_times, "median_s": statistics.median(lt_times),
                            "work_median_s": statistics.median(lt_work),
@@ -230,18 +237,19 @@ def main():
     os.makedirs(os.path.join(out_docs, "bench"), exist_ok=True)
     with open(os.path.join(out_docs, "bench", "blender_peer.json"), "w") as f:
         json.dump({"runs": runs, "cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d"), "results": results}, f, indent=1)
-    print("\n| scene | method | whole s | work s | bytes | mean | p99 | max | spot mean | spot p99 | dE mean |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| scene | method | process s | work s | + tone mapping s | bytes | mean | p99 | max | spot mean | spot p99 | dE mean |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
-        def line(label, t, w, b, e):
-            print("| %s | %s | %s | %s | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |"
-                  % (r["scene"], label, t, w, b, e["mean"], e["p99"], e["max"], e["spot_mean"], e["spot_p99"], e["de_mean"]))
+        def line(label, t, w, m, b, e):
+            print("| %s | %s | %s | %s | %s | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |"
+                  % (r["scene"], label, t, w, m, b, e["mean"], e["p99"], e["max"], e["spot_mean"], e["spot_p99"], e["de_mean"]))
         lt = r["lumitex"]
-        line("lumitex", "%.2f" % lt["median_s"], "%.2f" % lt["work_median_s"], lt["bytes"], lt["errors"])
+        line("lumitex", "%.2f" % lt["median_s"], "%.2f" % lt["work_median_s"], "(included)", lt["bytes"], lt["errors"])
         for b in r["blender"]:
-            line("Blender bake, %d sample%s" % (b["samples"], "s" if b["samples"] > 1 else ""), "%.2f" % b["total_median_s"],
-                 "%.2f" % b["bake_operator_s"], b["bytes"], b["errors"])
-        line("vertex-colour baseline", "-", "%.2f" % r["baseline"]["time_s"], r["baseline"]["bytes"], r["baseline"]["errors"])
+            line("Blender bake, %d sample%s" % (b["samples"], "s" if b["samples"] > 1 else ""), "%.2f" % b["median_s"],
+                 "%.2f" % b["bake_operator_s"], "%.2f" % b["tonemap_s"], b["bytes"], b["errors"])
+        line("vertex-colour baseline", "-", "%.2f" % r["baseline"]["time_s"], "(included)", r["baseline"]["bytes"],
+             r["baseline"]["errors"])
 
 
 if __name__ == "__main__":

@@ -1,0 +1,34 @@
+#!/bin/bash
+# ctest blender_bake_peer: Blender's own bake of lumitex's atlases
+# (scripts/blender/bake_peer.py, the peer in docs/BENCHMARKS.md) must show what
+# lumitex's atlases show. For each example: lumitex export with
+# --lightmap-scene, the Cycles EMIT bake from that file, `lumitex tonemap` of
+# each baked atlas with the export's mapping, and `lumitex measure` of both
+# folders (the same geometry and uv, only the atlases differ).
+#   tests/blender/bake_peer_check.sh BUILD_DIR
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+build=$(cd "$1" && pwd)
+work="$build/blender/bake_peer"
+rm -rf "$work"
+mkdir -p "$work"
+for ex in lit_panel spot_room; do
+  d="$work/$ex"
+  echo "== $ex"
+  "$build/lumitex" export "$repo/examples/$ex/scene.gltf" -o "$d/lumitex" --formats gltf --gltf-separate --lightmap-scene --quiet
+  blender -b --factory-startup -P "$repo/scripts/blender/bake_peer.py" -- "$d/lumitex/scene.lightmap.glb" "$d/raw" \
+    > "$d/bake.log" 2>&1 || { tail -30 "$d/bake.log"; exit 1; }
+  grep "lumitex-blender:" "$d/bake.log"
+  mkdir -p "$d/blender"
+  cp "$d/lumitex/scene.gltf" "$d/lumitex/scene.bin" "$d/lumitex/scene.report.json" "$d/blender/"
+  n=$(/usr/bin/python3 -c "import json,sys; print(len(json.load(open(sys.argv[1]))['atlases']['images']))" "$d/lumitex/scene.report.json")
+  for ((a = 0; a < n; a++)); do
+    printf -v nn "%02d" "$a"
+    "$build/lumitex" tonemap "$d/raw/atlas_$nn.pfm" --like "$d/lumitex/scene.report.json" -o "$d/blender/scene_atlas_$nn.png"
+  done
+  for who in lumitex blender; do
+    "$build/lumitex" measure "$repo/examples/$ex/scene.gltf" "$d/$who" --samples 100000 --json "$d/measure_$who.json" > /dev/null
+  done
+  /usr/bin/python3 "$here/check_bake_peer.py" "$d/measure_lumitex.json" "$d/measure_blender.json"
+done
