@@ -25,10 +25,11 @@ Bytes are the separate form (.gltf + .bin + atlas PNGs) for lumitex and Blender,
 the .vertexcolor.glb for the baseline. The baseline's time is its share of the
 export (read + statistics + its writer, from the report): it needs no bake.
 Writes OUT/bench/blender_peer.json and OUT/images/blender_peer_<scene>.png
-(a crop of both atlases and their difference), prints a Markdown table.
+(a crop of both atlases and their difference, for the first --samples), prints a Markdown table.
 Benchmarks, not tests: nothing here fails on a figure.
 """
 import json
+import math
 import os
 import shutil
 import statistics
@@ -106,11 +107,47 @@ def errors(m, output):
     sys.exit("measure gave no '%s' output" % output)
 
 
-def crop_figure(lt_png, peer_png, out_png):
-    """lumitex's atlas, Blender's, and |difference| x8 where Blender baked (its
-    triangles and margin: lumitex also fills the rest of each chart's rectangle,
-    which no viewer samples), cropped to where they differ most (a 256-texel
-    window)."""
+def sampled_texels(lightmap_glb, atlas, size):
+    """Texels of atlas `atlas` within 1.5 texels of a triangle of the lightmap
+    scene: what a viewer's bilinear filter can read (lumitex also fills the rest
+    of each chart's rectangle, for mip-maps; no viewer samples that)."""
+    import numpy as np
+    data = open(lightmap_glb, "rb").read()
+    jlen = int.from_bytes(data[12:16], "little")
+    doc = json.loads(data[20:20 + jlen])
+    binary = data[20 + jlen + 8:]
+    mask = np.zeros((size, size), dtype=bool)
+    for mesh in doc["meshes"]:
+        for p in mesh["primitives"]:
+            if p["extras"]["lumitex"]["atlas"] != atlas:
+                continue
+            a = doc["accessors"][p["attributes"]["TEXCOORD_1"]]
+            v = doc["bufferViews"][a["bufferView"]]
+            uv = np.frombuffer(binary, "<f4", a["count"] * 2, v.get("byteOffset", 0)).reshape(-1, 3, 2) * size
+            for tri in uv:
+                x0, y0 = np.maximum(np.floor(tri.min(axis=0) - 1.5).astype(int), 0)
+                x1, y1 = np.minimum(np.ceil(tri.max(axis=0) + 1.5).astype(int), size)
+                if x1 <= x0 or y1 <= y0:
+                    continue
+                ys, xs = np.mgrid[y0:y1, x0:x1]
+                px, py = xs + 0.5, ys + 0.5
+                area = (tri[1, 0] - tri[0, 0]) * (tri[2, 1] - tri[0, 1]) - (tri[1, 1] - tri[0, 1]) * (tri[2, 0] - tri[0, 0])
+                inside = np.ones(px.shape, dtype=bool)
+                for k in range(3):
+                    ax, ay = tri[k]
+                    bx, by = tri[(k + 1) % 3]
+                    ln = math.hypot(bx - ax, by - ay)
+                    if ln == 0:
+                        continue
+                    dist = ((bx - ax) * (py - ay) - (by - ay) * (px - ax)) / ln * (1 if area >= 0 else -1)
+                    inside &= dist >= -1.5
+                mask[y0:y1, x0:x1] |= inside
+    return mask
+
+
+def crop_figure(lt_png, peer_png, lightmap_glb, out_png):
+    """lumitex's atlas 0, Blender's, and |difference| x8 where a viewer can
+    sample, cropped to where they differ most (a 256-texel window)."""
     try:
         import numpy as np
         from PIL import Image
@@ -118,7 +155,7 @@ def crop_figure(lt_png, peer_png, out_png):
         return None
     a = np.asarray(Image.open(lt_png).convert("RGB"), dtype=np.int16)
     b = np.asarray(Image.open(peer_png).convert("RGB"), dtype=np.int16)
-    d = np.abs(a - b).max(axis=2) * (b.max(axis=2) > 0)
+    d = np.abs(a - b).max(axis=2) * sampled_texels(lightmap_glb, 0, a.shape[0])
     w = min(256, a.shape[0], a.shape[1])
     # The window with the largest summed difference, on a coarse grid.
     best, at = -1, (0, 0)
@@ -225,9 +262,11 @@ def main():
                      "total_median_s": statistics.median(walls) + statistics.median(tms),
                      "bytes": folder_bytes(peer, geometry + atlases), "errors": errors(m_peer, "gltf"),
                      "blender_timings_s": info["timings_s"]}
-            fig = os.path.join(out_docs, "images", "blender_peer_%s_%d.png" % (name, samples))
-            os.makedirs(os.path.dirname(fig), exist_ok=True)
-            entry["figure"] = crop_figure(os.path.join(lt, atlases[0]), os.path.join(peer, atlases[0]), fig)
+            if samples == samples_list[0]:  # one picture a scene
+                fig = os.path.join(out_docs, "images", "blender_peer_%s.png" % name)
+                os.makedirs(os.path.dirname(fig), exist_ok=True)
+                entry["figure"] = crop_figure(os.path.join(lt, atlases[0]), os.path.join(peer, atlases[0]),
+                                              os.path.join(lt, stem + ".lightmap.glb"), fig)
             row["blender"].append(entry)
             print("   Blender %d sample(s): %.2f s (bake operator %.2f s) + tonemap %.2f s, mean %.2f levels"
                   % (samples, entry["median_s"], entry["bake_operator_s"], entry["tonemap_s"], entry["errors"]["mean"]),
