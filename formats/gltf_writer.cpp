@@ -153,7 +153,9 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
       DecodeError err = compare_meshes(m, e.decoded, pos_tol);
       if (!err.matched)
         return Status::error(path + ": Draco changed the mesh's triangles (decoding did not match" +
-                             (err.flipped ? ", " + std::to_string(err.flipped) + " turned over)" : std::string(")")));
+                             (err.flipped ? ", " + std::to_string(err.flipped) + " turned over" : std::string()) + ") at " +
+                             std::to_string(ds.position_bits) + " position bits" +
+                             (opt.position_bits > 0 ? ": give --draco-bits more, or leave them automatic" : "; --no-draco writes plain accessors"));
       st.worst_position_error_m = std::max(st.worst_position_error_m, err.position);
       st.worst_uv_error_texels = std::max(st.worst_uv_error_texels, err.uv * baked.atlas_sizes[p.atlas]);
       int view = g.add_view(e.bytes.data(), e.bytes.size());

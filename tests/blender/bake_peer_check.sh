@@ -13,6 +13,14 @@ build=$(cd "$1" && pwd)
 work="$build/blender/bake_peer"
 rm -rf "$work"
 mkdir -p "$work"
+# A file that is not a lightmap scene is refused with a message, not a traceback.
+"$build/lumitex" export "$repo/examples/lit_panel/scene.gltf" -o "$work/plain" --formats gltf --quiet
+if blender -b --factory-startup -P "$repo/scripts/blender/bake_peer.py" -- "$work/plain/scene.glb" "$work/plain_raw" \
+    > "$work/refused.log" 2>&1; then
+  echo "FAIL: bake_peer.py accepted a glb without a lightmap scene"; exit 1
+fi
+grep -q "not a lumitex lightmap scene" "$work/refused.log" || { echo "FAIL: no clear message"; cat "$work/refused.log"; exit 1; }
+echo "refused a plain .glb: $(grep -o 'not a lumitex lightmap scene.*' "$work/refused.log")"
 for ex in lit_panel spot_room; do
   d="$work/$ex"
   echo "== $ex"
