@@ -24,22 +24,7 @@ using nlohmann::json;
 
 namespace {
 
-struct Glb {
-  json j;
-  std::string bin;
-};
-
-Glb read_glb(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  Glb g;
-  uint32_t jlen = 0, blen = 0;
-  std::memcpy(&jlen, bytes.data() + 12, 4);
-  g.j = json::parse(bytes.substr(20, jlen));
-  std::memcpy(&blen, bytes.data() + 20 + jlen, 4);
-  g.bin = bytes.substr(20 + jlen + 8, blen);
-  return g;
-}
+using test::Glb;
 
 std::vector<float> floats(const Glb& g, int accessor) {
   const json& a = g.j["accessors"][accessor];
@@ -83,7 +68,7 @@ Compared rebake_and_compare(const std::string& example) {
                                     " --quiet --formats gltf --lightmap-scene");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   Compared c;
-  const Glb g = read_glb(out + "/scene.lightmap.glb");
+  const Glb g = test::parse_glb(test::slurp(out + "/scene.lightmap.glb"));
   const json& info = g.j["asset"]["extras"]["lumitex_lightmap_scene"];
   const std::vector<int> sizes = info["atlas_sizes"].get<std::vector<int>>();
   StatusOr<DisplayMapping> mapping = display_mapping_from_report(out + "/scene.report.json");

@@ -118,6 +118,28 @@ inline RunResult run_cli(const std::string& args) {
   return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, err};
 }
 
+// A .glb's JSON and BIN chunks (tests read what the writers wrote).
+struct Glb {
+  nlohmann::json j;
+  std::string bin;
+};
+inline Glb parse_glb(const std::string& bytes) {
+  Glb g;
+  uint32_t jlen = 0;
+  std::memcpy(&jlen, bytes.data() + 12, 4);
+  g.j = nlohmann::json::parse(bytes.substr(20, jlen));
+  if (bytes.size() > 20 + jlen + 8) {
+    uint32_t blen = 0;
+    std::memcpy(&blen, bytes.data() + 20 + jlen, 4);
+    g.bin = bytes.substr(20 + jlen + 8, blen);
+  }
+  return g;
+}
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
 inline std::string source_path(const std::string& rel) { return std::string(LUMITEX_SOURCE_DIR) + "/" + rel; }
 
 // A scene made by hand: one primitive of the given triangles, uniform material.

@@ -23,27 +23,9 @@ using nlohmann::json;
 
 namespace {
 
-std::string slurp(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
-
-struct Glb {
-  json j;
-  std::string bin;
-};
-Glb parse_glb(const std::string& bytes) {
-  Glb g;
-  uint32_t jlen;
-  std::memcpy(&jlen, bytes.data() + 12, 4);
-  g.j = json::parse(bytes.substr(20, jlen));
-  if (bytes.size() > 20 + jlen + 8) {
-    uint32_t blen;
-    std::memcpy(&blen, bytes.data() + 20 + jlen, 4);
-    g.bin = bytes.substr(20 + jlen + 8, blen);
-  }
-  return g;
-}
+using test::Glb;
+using test::parse_glb;
+using test::slurp;
 
 // Exports an example with the CLI into a fresh folder; returns the folder.
 std::string export_example(const std::string& ex, const std::string& extra, const std::string& tag) {
