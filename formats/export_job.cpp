@@ -94,7 +94,7 @@ ExportOutcome run_export(const ExportJob& job) {
   };
 
   StatusOr<BakedScene> baked_or = bake_scene(scene, settings, sink);
-  if (!baked_or.ok()) return fail(JobFailure::Input, baked_or.status());
+  if (!baked_or.ok()) return fail(JobFailure::Input, Status::error(dir.final_names(baked_or.status().message())));
   BakedScene& baked = baked_or.value();
   baked.report.timings_s.insert(baked.report.timings_s.begin(), {"read", read_s});
   baked.report.timings_s.emplace_back("png_encode_cpu_within_bake", encode_cpu_s);
@@ -110,7 +110,7 @@ ExportOutcome run_export(const ExportJob& job) {
     RgbImage legend = render_legend(baked.mapping.table, baked.false_color);
     files.legend = stem + "_legend.png";
     Status s = write_png_rgb(dir.path_for(files.legend), legend.width, legend.height, legend.pixels.data(), png);
-    if (!s.ok()) return fail(JobFailure::Output, s);
+    if (!s.ok()) return fail(JobFailure::Output, Status::error(dir.final_names(s.message())));
   }
   // The scene files are independent of each other: written concurrently.
   std::string vrml_path, gltf_path, bin_path, baseline_path, lightmap_path;
@@ -147,7 +147,7 @@ ExportOutcome run_export(const ExportJob& job) {
       [&] { if (job.baseline) run(&t_base, &s_base, [&] { return write_vertex_color_baseline(scene, baked, baseline_path, &files.baseline_stats); }); },
       [&] { if (job.lightmap_scene) run(&t_lightmap, &s_lightmap, [&] { return write_lightmap_scene(scene, baked, settings.pack.gutter, lightmap_path); }); });
   for (const Status* s : {&s_vrml, &s_gltf, &s_base, &s_lightmap})
-    if (!s->ok()) return fail(JobFailure::Output, *s);
+    if (!s->ok()) return fail(JobFailure::Output, Status::error(dir.final_names(s->message())));
   if (job.write_vrml) baked.report.timings_s.emplace_back("write_vrml_concurrent", t_vrml);
   if (job.write_gltf) baked.report.timings_s.emplace_back("write_gltf_concurrent", t_gltf);
   if (job.baseline) baked.report.timings_s.emplace_back("write_baseline_concurrent", t_base);

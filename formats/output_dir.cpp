@@ -73,6 +73,13 @@ std::string OutputDir::path_for(const std::string& name) {
 
 std::string OutputDir::tmp_path(const std::string& name) const { return (fs::path(tmp_) / name).string(); }
 
+std::string OutputDir::final_names(const std::string& message) const {
+  const std::string from = (fs::path(tmp_) / "").string(), to = (fs::path(dir_) / "").string();
+  std::string out = message;
+  for (size_t at = out.find(from); at != std::string::npos; at = out.find(from, at + to.size())) out.replace(at, from.size(), to);
+  return out;
+}
+
 Status OutputDir::commit(const std::vector<std::string>& inputs) {
   std::error_code ec;
   for (const std::string& n : names_) {

@@ -30,6 +30,9 @@ public:
   // Where an output named `name` is until commit() (path_for() must have named it).
   std::string tmp_path(const std::string& name) const;
   const std::vector<std::string>& names() const { return names_; }
+  // `message` with paths in the temporary folder named as the outputs they
+  // would have become (a user never sees the temporary folder).
+  std::string final_names(const std::string& message) const;
 
 private:
   OutputDir() = default;

@@ -112,6 +112,7 @@ std::vector<BadCase> catalogue() {
       {"declared sizes above --max-memory", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --max-memory 0.001"; }, 1, {"scene.gltf", "more than --max-memory"}},
       {"contradictory options: table without false colour", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --false-color-table t.txt"; }, 2, {"--false-color-table needs --false-color"}},
       {"contradictory options: webp with VRML", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --image-format webp"; }, 2, {"VRML97 browsers read PNG and JPEG"}},
+      {"Draco bits too few to keep the triangles", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --formats gltf --draco-bits 8,8"; }, 3, {"out/scene.glb: Draco changed the mesh's triangles", "at 8 position bits", "--draco-bits more"}},
       {"unknown option", [](const std::string& d) { return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --colour"; }, 2, {"unknown option --colour"}},
       {"bad false-colour table", [](const std::string& d) { write(d + "/t.txt", "0 0 0 0\n10 300 0 0\n"); return test::source_path("examples/spot_room/scene.gltf") + " -o " + d + "/out --false-color luminance --false-color-table " + d + "/t.txt"; }, 1, {"t.txt:2", "0..255"}},
   };
@@ -131,6 +132,7 @@ TEST(BadInputs, CatalogueHasClearErrorsAndNoOutput) {
     for (const char* part : c.message) EXPECT_NE(r.err.find(part), std::string::npos) << c.name << ": '" << part << "' not in: " << r.err;
     EXPECT_NE(r.err.find("lumitex: "), std::string::npos) << c.name;
     EXPECT_EQ(r.err.find("Assertion"), std::string::npos) << c.name;
+    EXPECT_EQ(r.err.find(".lumitex-tmp"), std::string::npos) << c.name << ": names the temporary folder: " << r.err;
     EXPECT_FALSE(fs::exists(dir + "/out")) << c.name << ": left output behind";
   }
 }
