@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "exporter/gutter.h"
 
@@ -114,6 +115,7 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
   const double s = 1.0 / double(kSubpixel);
   struct Box { double x0, y0, x1, y1; };
   std::vector<Box> box(fixed.size());
+  std::vector<BaryPlane> plane(fixed.size());
   std::vector<uint32_t> cell_start(size_t(gw) * gh + 1, 0), cell_tri;
   auto cells_of = [&](const Box& b, int* cx0, int* cy0, int* cx1, int* cy1) {
     *cx0 = std::clamp(int(std::floor(b.x0 / kCell)), 0, gw - 1);
@@ -132,6 +134,7 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
       const FixedTriangle& f = fixed[t];
       if (doubled_area(f) == 0) continue;  // sampled directly (degenerate in uv)
       if (pass == 0) {
+        plane[t] = make_plane(f);
         box[t] = {std::min({f.x[0], f.x[1], f.x[2]}) * s - kReach, std::min({f.y[0], f.y[1], f.y[2]}) * s - kReach,
                   std::max({f.x[0], f.x[1], f.x[2]}) * s + kReach, std::max({f.y[0], f.y[1], f.y[2]}) * s + kReach};
       }
@@ -146,6 +149,9 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
     }
   }
 
+  // Neighbouring edge texels mostly share their nearest triangle: its shader is kept.
+  std::optional<TriangleShader> shader;
+  uint32_t shader_t = UINT32_MAX;
   for (size_t i = 0; i < state.size(); ++i) {
     if (state[i] != kEdge) continue;
     const double px = double(i % W) + 0.5, py = double(i / W) + 0.5;
@@ -157,14 +163,17 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
       const Box& b = box[t];
       if (px < b.x0 || px > b.x1 || py < b.y0 || py > b.y1) continue;
       double c1, c2;
-      const double d2 = nearest_on_triangle(fixed[t], make_plane(fixed[t]), px, py, &c1, &c2);
+      const double d2 = nearest_on_triangle(fixed[t], plane[t], px, py, &c1, &c2);
       if (d2 < best) { best = d2; best_t = t; b1 = c1; b2 = c2; if (d2 == 0.0) break; }
     }
     if (best_t == UINT32_MAX) { state[i] = kEmpty; continue; }  // no triangle within reach
-    const SurfaceTriangle& st = surface.triangles[c.triangles[best_t]];
-    TriangleShader shader(scene, st, c.side, quantity);
-    set_texture_footprint(scene, st, fixed[best_t], shader);
-    out->value[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+    if (best_t != shader_t) {
+      const SurfaceTriangle& st = surface.triangles[c.triangles[best_t]];
+      shader.emplace(scene, st, c.side, quantity);
+      set_texture_footprint(scene, st, fixed[best_t], *shader);
+      shader_t = best_t;
+    }
+    out->value[i] = glm::max(shader->eval(b1, b2), glm::vec3(0.0f));
   }
   for (uint8_t v : state) {
     if (v == kOwned) ++out->owned;
