@@ -44,6 +44,7 @@ find_package(draco REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(meshoptimizer REQUIRED)
 
 set(LUMITEX_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
@@ -61,9 +62,10 @@ add_library(lumitex_engine STATIC
   exporter/pipeline.cpp
   exporter/scene.cpp
   exporter/stats.cpp
-  exporter/measure.cpp)
+  exporter/measure.cpp
+  exporter/simplify.cpp)
 target_include_directories(lumitex_engine PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(lumitex_engine PUBLIC glm::glm TBB::tbb)
+target_link_libraries(lumitex_engine PUBLIC glm::glm TBB::tbb PRIVATE meshoptimizer::meshoptimizer)
 target_compile_options(lumitex_engine PRIVATE ${LUMITEX_WARNINGS})
 
 # Readers and writers. tinygltf is compiled here (one translation unit) rather
@@ -103,10 +105,10 @@ set_target_properties(extern_draco PROPERTIES CXX_VISIBILITY_PRESET hidden VISIB
 target_compile_options(extern_draco PRIVATE ${LUMITEX_WARNINGS})
 
 # The thin CLI: options (a library, so tests parse command lines too) and main.
-add_library(lumitex_cli STATIC exporter/cli/options.cpp)
+add_library(lumitex_cli STATIC cli/options.cpp)
 target_link_libraries(lumitex_cli PUBLIC lumitex_engine)
 target_compile_options(lumitex_cli PRIVATE ${LUMITEX_WARNINGS})
-add_executable(lumitex exporter/cli/main.cpp)
+add_executable(lumitex cli/main.cpp)
 target_link_libraries(lumitex PRIVATE lumitex_cli lumitex_formats)
 target_compile_options(lumitex PRIVATE ${LUMITEX_WARNINGS})
 

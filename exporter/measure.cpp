@@ -112,48 +112,116 @@ glm::dvec3 exact_display(const DisplayMapping& m, const glm::vec3& value) {
   return out;
 }
 
-// Shown triangles binned by centroid, for finding the one under a sample.
+// Shown triangles in a bounding-volume hierarchy, for finding the surface an
+// output shows nearest a sample point, whatever its triangulation.
 class ShownIndex {
 public:
-  ShownIndex(const ShownScene& s, double cell) : scene_(s), cell_(cell) {
-    for (size_t i = 0; i < s.triangles.size(); ++i) grid_[key(centroid(s.triangles[i]))].push_back(uint32_t(i));
+  explicit ShownIndex(const ShownScene& s) : scene_(s) {
+    const size_t n = s.triangles.size();
+    order_.resize(n);
+    for (uint32_t i = 0; i < n; ++i) order_[i] = i;
+    centroid_.resize(n);
+    for (size_t i = 0; i < n; ++i) centroid_[i] = (s.triangles[i].p[0] + s.triangles[i].p[1] + s.triangles[i].p[2]) / 3.0;
+    if (n) build(0, uint32_t(n));
   }
-  // The shown triangle whose centroid is nearest `c` (within one cell) and that
-  // faces the same way as `n`; -1 if none.
-  int find(const glm::dvec3& c, const glm::dvec3& n) const {
-    const glm::i64vec3 q = cell_of(c);
+  // The shown triangle nearest q (within `tolerance`) that faces the way n does,
+  // and the barycentric coordinates of the point on it nearest q; -1 if none.
+  int find(const glm::dvec3& q, const glm::dvec3& n, double tolerance, double b[3]) const {
+    if (nodes_.empty()) return -1;
     int best = -1;
-    double best_d = cell_ * cell_;
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto it = grid_.find(pack(q + glm::i64vec3(dx, dy, dz)));
-          if (it == grid_.end()) continue;
-          for (uint32_t t : it->second) {
-            const ShownTriangle& st = scene_.triangles[t];
-            glm::dvec3 d = centroid(st) - c;
-            double d2 = glm::dot(d, d);
-            if (d2 > best_d) continue;
-            if (glm::dot(glm::cross(st.p[1] - st.p[0], st.p[2] - st.p[0]), n) <= 0.0) continue;
-            best_d = d2;
-            best = int(t);
+    double best_d2 = tolerance * tolerance;
+    uint32_t stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top) {
+      const Node& nd = nodes_[stack[--top]];
+      glm::dvec3 d = glm::max(glm::max(nd.lo - q, q - nd.hi), glm::dvec3(0.0));
+      if (glm::dot(d, d) > best_d2) continue;
+      if (nd.count) {
+        for (uint32_t k = nd.first; k < nd.first + nd.count; ++k) {
+          const ShownTriangle& t = scene_.triangles[order_[k]];
+          if (glm::dot(glm::cross(t.p[1] - t.p[0], t.p[2] - t.p[0]), n) <= 0.0) continue;
+          double bb[3];
+          glm::dvec3 c = closest_point(t, q, bb);
+          double d2 = glm::dot(c - q, c - q);
+          if (d2 <= best_d2) {
+            best_d2 = d2;
+            best = int(order_[k]);
+            b[0] = bb[0]; b[1] = bb[1]; b[2] = bb[2];
           }
         }
+      } else if (top + 2 <= 128) {
+        stack[top++] = nd.first;
+        stack[top++] = nd.right;
+      }
+    }
     return best;
   }
 
 private:
-  static glm::dvec3 centroid(const ShownTriangle& t) { return (t.p[0] + t.p[1] + t.p[2]) / 3.0; }
-  glm::i64vec3 cell_of(const glm::dvec3& c) const {
-    return glm::i64vec3(int64_t(std::floor(c.x / cell_)), int64_t(std::floor(c.y / cell_)), int64_t(std::floor(c.z / cell_)));
+  struct Node {
+    glm::dvec3 lo{1e300}, hi{-1e300};
+    uint32_t first = 0, count = 0;  // leaf: triangles order_[first..first+count); inner: children first and right
+    uint32_t right = 0;
+  };
+  uint32_t build(uint32_t begin, uint32_t end) {
+    uint32_t id = uint32_t(nodes_.size());
+    nodes_.emplace_back();
+    Node nd;
+    glm::dvec3 clo(1e300), chi(-1e300);
+    for (uint32_t k = begin; k < end; ++k) {
+      const ShownTriangle& t = scene_.triangles[order_[k]];
+      for (const glm::dvec3& p : t.p) { nd.lo = glm::min(nd.lo, p); nd.hi = glm::max(nd.hi, p); }
+      clo = glm::min(clo, centroid_[order_[k]]); chi = glm::max(chi, centroid_[order_[k]]);
+    }
+    if (end - begin <= 4) {
+      nd.first = begin;
+      nd.count = end - begin;
+      nodes_[id] = nd;
+      return id;
+    }
+    glm::dvec3 ext = chi - clo;
+    int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+    uint32_t mid = begin + (end - begin) / 2;
+    std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end, [&](uint32_t a, uint32_t b) {
+      return centroid_[a][axis] < centroid_[b][axis] || (centroid_[a][axis] == centroid_[b][axis] && a < b);
+    });
+    nd.first = build(begin, mid);
+    nd.right = build(mid, end);
+    nd.count = 0;
+    nodes_[id] = nd;
+    return id;
   }
-  static uint64_t pack(const glm::i64vec3& q) {
-    return (uint64_t(q.x & 0x1FFFFF) << 42) | (uint64_t(q.y & 0x1FFFFF) << 21) | uint64_t(q.z & 0x1FFFFF);
+  // Closest point of a triangle to p (Ericson, Real-Time Collision Detection 5.1.5).
+  static glm::dvec3 closest_point(const ShownTriangle& t, const glm::dvec3& p, double b[3]) {
+    const glm::dvec3 &a = t.p[0], &bb = t.p[1], &c = t.p[2];
+    glm::dvec3 ab = bb - a, ac = c - a, ap = p - a;
+    double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+    auto set = [&](double u, double v, double w) { b[0] = u; b[1] = v; b[2] = w; return u * a + v * bb + w * c; };
+    if (d1 <= 0 && d2 <= 0) return set(1, 0, 0);
+    glm::dvec3 bp = p - bb;
+    double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return set(0, 1, 0);
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) { double v = d1 / (d1 - d3); return set(1 - v, v, 0); }
+    glm::dvec3 cp = p - c;
+    double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return set(0, 0, 1);
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) { double w = d2 / (d2 - d6); return set(1 - w, 0, w); }
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+      double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+      return set(0, 1 - w, w);
+    }
+    double denom = 1.0 / (va + vb + vc);
+    double v = vb * denom, w = vc * denom;
+    return set(1 - v - w, v, w);
   }
-  uint64_t key(const glm::dvec3& c) const { return pack(cell_of(c)); }
   const ShownScene& scene_;
-  double cell_;
-  std::unordered_map<uint64_t, std::vector<uint32_t>> grid_;
+  std::vector<uint32_t> order_;
+  std::vector<glm::dvec3> centroid_;
+  std::vector<Node> nodes_;
 };
 
 struct Collector {
@@ -208,12 +276,13 @@ MeasureResult measure_errors(const Scene& scene, const DisplayMapping& mapping, 
   r.area_m2 = total;
   if (!(total > 0) || st.samples == 0) return r;
   const double diag = glm::length(hi - lo);
-  // Centroid bins a few thousandths of the scene across: a sample's triangle and
-  // its shown copy (moved only by quantisation) share or neighbour a bin.
-  const double cell = std::max(diag / 4096.0, 1e-9);
+  // A sample belongs to the nearest shown surface facing its way within this
+  // distance (quantisation and simplification move surfaces a little).
+  const double tolerance = st.surface_tolerance_m > 0 ? st.surface_tolerance_m : std::max(diag / 1000.0, 1e-9);
+  r.surface_tolerance_m = tolerance;
   std::vector<ShownIndex> index;
   index.reserve(shown.size());
-  for (const ShownScene& s : shown) index.emplace_back(s, cell);
+  for (const ShownScene& s : shown) index.emplace_back(s);
   std::vector<Collector> all(shown.size()), spot(shown.size()), all_a(shown.size()), spot_a(shown.size());
   std::vector<size_t> unmatched(shown.size(), 0);
   Collector imap_a, imap_a_spot;
@@ -233,23 +302,7 @@ MeasureResult measure_errors(const Scene& scene, const DisplayMapping& mapping, 
     triangle_positions(scene, tri, p);
     const glm::dvec3 n = glm::normalize(glm::cross(p[1] - p[0], p[2] - p[0]));
     const glm::dvec3 n_side = sd.side ? -n : n;
-    const glm::dvec3 c = (p[0] + p[1] + p[2]) / 3.0;
     TriangleShader shader(scene, tri, sd.side, BakeQuantity::Luminance);
-    // Where each output shows this side, and which of its corners is which.
-    std::vector<int> found(shown.size());
-    std::vector<std::array<int, 3>> corner(shown.size());
-    for (size_t o = 0; o < shown.size(); ++o) {
-      found[o] = index[o].find(c, n_side);
-      if (found[o] < 0) continue;
-      const ShownTriangle& s = shown[o].triangles[size_t(found[o])];
-      for (int kk = 0; kk < 3; ++kk) {
-        double best = 1e300;
-        for (int j = 0; j < 3; ++j) {
-          double d = glm::length(s.p[j] - p[kk]);
-          if (d < best) { best = d; corner[o][kk] = j; }
-        }
-      }
-    }
     for (size_t i = 0; i < k; ++i, ++seq) {
       double u = std::fmod(0.5 + a1 * double(seq + 1), 1.0), v = std::fmod(0.5 + a2 * double(seq + 1), 1.0);
       double su = std::sqrt(u);
@@ -270,15 +323,18 @@ MeasureResult measure_errors(const Scene& scene, const DisplayMapping& mapping, 
         imap_a.add(exact, exact_a);
         if (spot_a_flag) imap_a_spot.add(exact, exact_a);
       }
-      const double b[3] = {b0, b1, b2};
+      const glm::dvec3 point = b0 * p[0] + b1 * p[1] + b2 * p[2];
       for (size_t o = 0; o < shown.size(); ++o) {
-        if (found[o] < 0) { ++unmatched[o]; continue; }
-        const ShownTriangle& s = shown[o].triangles[size_t(found[o])];
+        // Where this output shows the point: the nearest surface facing its way.
+        double b[3];
+        const int found = index[o].find(point, n_side, tolerance, b);
+        if (found < 0) { ++unmatched[o]; continue; }
+        const ShownTriangle& s = shown[o].triangles[size_t(found)];
         glm::vec2 uv(0.0f);
         glm::vec3 col(0.0f);
         for (int kk = 0; kk < 3; ++kk) {
-          uv += float(b[kk]) * s.uv[corner[o][kk]];
-          col += float(b[kk]) * s.color[corner[o][kk]];
+          uv += float(b[kk]) * s.uv[kk];
+          col += float(b[kk]) * s.color[kk];
         }
         glm::vec3 lin = col;
         if (s.texture >= 0) {

@@ -52,6 +52,7 @@ struct MeasureSettings {
   size_t samples = 200000;                 // points over the visible surface (both sides where shown)
   double spot_threshold = 0.9;             // bright spot: exact tone-mapped luminance above this
   const AnalyticLights* analytic = nullptr; // also measure against these
+  double surface_tolerance_m = 0.0;        // a point is shown by the nearest output surface within this; 0: diagonal / 1000
 };
 
 struct ErrorStats {
@@ -61,13 +62,14 @@ struct ErrorStats {
 };
 struct OutputErrors {
   std::string name;
-  size_t unmatched = 0;           // sample points that fell on no shown triangle
+  size_t unmatched = 0;           // sample points with no shown surface facing their way within the tolerance
   ErrorStats all, spot;
   ErrorStats all_analytic, spot_analytic;  // against the analytic light, when given
 };
 struct MeasureResult {
   size_t points = 0, spot_points = 0;
   double area_m2 = 0.0;
+  double surface_tolerance_m = 0.0;  // the tolerance used
   std::vector<OutputErrors> outputs;
   ErrorStats imap_vs_analytic, imap_vs_analytic_spot;  // the illumination map's own error
   bool analytic = false;

@@ -76,6 +76,7 @@ std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const S
       if (c.side == 0) op.indices.insert(op.indices.end(), {idx[0], idx[1], idx[2]});
       else op.indices.insert(op.indices.end(), {idx[0], idx[2], idx[1]});
       op.source.push_back(st);
+      op.chart.push_back(uint32_t(&c - charts.data()));
     }
   }
   std::vector<OutputPrimitive> out;
@@ -240,8 +241,21 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
     rep.output_triangles += p.indices.size() / 3;
     rep.output_vertices += p.positions_m.size();
   }
-  out.charts = std::move(charts);
   clock.lap("meshes");
+
+  // 8. Simplification: the texels are baked, so fewer triangles can show them.
+  if (settings.simplify.enabled) {
+    progress("simplify", 0.0);
+    out.simplified = simplify_meshes(out.primitives, charts, out.atlas_sizes, settings.simplify, &rep.simplify);
+    out.is_simplified = rep.simplified = true;
+    rep.output_triangles = rep.output_vertices = 0;
+    for (const OutputPrimitive& p : out.simplified) {
+      rep.output_triangles += p.indices.size() / 3;
+      rep.output_vertices += p.positions_m.size();
+    }
+    clock.lap("simplify");
+  }
+  out.charts = std::move(charts);
   return out;
 }
 

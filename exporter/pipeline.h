@@ -1,5 +1,5 @@
 // The export pipeline, one flat function a reader can follow top to bottom:
-//   statistics -> display mapping -> charts -> densities -> packing -> bake -> meshes
+//   statistics -> display mapping -> charts -> densities -> packing -> bake -> meshes -> simplify
 // Writers in formats/ take the BakedScene unchanged; atlas images stream to a sink
 // as they are finished, so only a few are in memory at once.
 #pragma once
@@ -16,6 +16,7 @@
 #include "exporter/pack.h"
 #include "exporter/report.h"
 #include "exporter/scene.h"
+#include "exporter/simplify.h"
 #include "exporter/status.h"
 #include "exporter/tonemap.h"
 
@@ -26,6 +27,7 @@ struct ExportSettings {
   DensitySettings density;      // atlas_size and gutter are copied from `pack`
   PackSettings pack;
   ToneMapSettings tone;
+  SimplifySettings simplify;    // stage 8: fewer triangles showing the same texels
   FalseColorQuantity false_color = FalseColorQuantity::None;
   FalseColorTable false_color_table;  // empty: the default logarithmic scale
   int threads = 0;                    // 0: all cores
@@ -44,7 +46,8 @@ struct OutputPrimitive {
   std::vector<glm::dvec3> positions_m;  // world space
   std::vector<glm::vec2> uv;            // atlas coordinates, glTF convention (v down, [0,1])
   std::vector<uint32_t> indices;        // 3 per triangle
-  std::vector<SurfaceTriangle> source;  // per triangle: where it came from
+  std::vector<SurfaceTriangle> source;  // per triangle: where it came from (empty once simplified)
+  std::vector<uint32_t> chart;          // per triangle: index into BakedScene::charts
 };
 
 // One finished atlas, handed to the sink (from a worker thread; the sink must be
@@ -58,7 +61,11 @@ struct AtlasImage {
 using AtlasSink = std::function<Status(const AtlasImage&)>;
 
 struct BakedScene {
-  std::vector<OutputPrimitive> primitives;
+  std::vector<OutputPrimitive> primitives;  // the illumination map's triangles on the atlases, with their sources
+  std::vector<OutputPrimitive> simplified;  // stage 8's meshes (empty with simplification off)
+  bool is_simplified = false;
+  // What the VRML and glTF writers write: the simplified meshes, or the map's own.
+  const std::vector<OutputPrimitive>& output_meshes() const { return is_simplified ? simplified : primitives; }
   std::vector<int> atlas_sizes;
   SceneStats stats;
   DisplayMapping mapping;        // the tone mapping (or false-colour table) every atlas used

@@ -5,6 +5,8 @@
 #include <utility>
 #include <vector>
 
+#include "exporter/simplify.h"
+
 namespace lumitex {
 
 struct DensitySummary {
@@ -16,7 +18,9 @@ struct Report {
   size_t input_primitives = 0, input_triangles = 0;
   size_t degenerate_in_space = 0;     // zero-area triangles: baked nothing, not written
   size_t degenerate_in_uv = 0;        // zero area in the chart: baked nothing (still written)
-  size_t output_triangles = 0, output_vertices = 0;
+  size_t output_triangles = 0, output_vertices = 0;  // as written (after simplification)
+  bool simplified = false;
+  SimplifyStats simplify;             // stage 8, when it ran
   size_t charts = 0, charts_from_uv1 = 0, charts_generated = 0, charts_back = 0;
   size_t charts_split_to_fit = 0, chart_overlap_splits = 0, charts_collapsed = 0;
   size_t charts_split_for_detail = 0;

@@ -34,8 +34,15 @@ StatusOr<DracoEncoded> draco_encode(const TexturedMesh& m, const DracoSettings& 
   for (size_t t = 0; t + 2 < m.indices.size(); t += 3)
     mesh.AddFace({draco::PointIndex(m.indices[t]), draco::PointIndex(m.indices[t + 1]), draco::PointIndex(m.indices[t + 2])});
   draco::Encoder enc;
-  enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, st.position_bits);
-  enc.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, st.uv_bits);
+  if (st.position_range > 0)
+    enc.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION, st.position_bits, 3, &st.position_origin[0],
+                                         st.position_range);
+  else
+    enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, st.position_bits);
+  if (st.uv_range > 0)
+    enc.SetAttributeExplicitQuantization(draco::GeometryAttribute::TEX_COORD, st.uv_bits, 2, &st.uv_origin[0], st.uv_range);
+  else
+    enc.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, st.uv_bits);
   enc.SetSpeedOptions(st.speed, st.speed);
   draco::EncoderBuffer buf;
   draco::Status s = enc.EncodeMeshToBuffer(mesh, &buf);

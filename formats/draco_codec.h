@@ -20,6 +20,13 @@ struct TexturedMesh {
 struct DracoSettings {
   int position_bits = 16;
   int uv_bits = 14;
+  // One grid for every primitive of a file (Draco's explicit quantisation), so a
+  // vertex two primitives share decodes to one position in both: no pinholes.
+  // range 0: each primitive's own bounding box (Draco's default).
+  glm::vec3 position_origin{0.0f};
+  float position_range = 0.0f;
+  glm::vec2 uv_origin{0.0f};
+  float uv_range = 0.0f;
   int speed = 5;  // Draco's encoding/decoding speed 0 (smallest) .. 10 (fastest)
 };
 

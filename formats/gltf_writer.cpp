@@ -107,23 +107,29 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   }
   if (webp) g.use_extension("EXT_texture_webp", true);
 
-  // Quantisation from the largest ranges any primitive has.
-  double pos_range = 0, uv_range = 0;
-  for (const OutputPrimitive& p : baked.primitives) {
-    glm::dvec3 lo(1e300), hi(-1e300);
-    glm::dvec2 ulo(1e300), uhi(-1e300);
-    for (size_t i = 0; i < p.positions_m.size(); ++i) {
-      lo = glm::min(lo, p.positions_m[i]); hi = glm::max(hi, p.positions_m[i]);
-      ulo = glm::min(ulo, glm::dvec2(p.uv[i])); uhi = glm::max(uhi, glm::dvec2(p.uv[i]));
+  // One quantisation grid for all primitives: the bounding box of every output
+  // position (relative to the frame's origin), and [0,1] for atlas uv.
+  glm::vec3 plo(1e30f), phi(-1e30f);
+  float ulo = 0.0f, uhi = 1.0f;
+  for (const OutputPrimitive& p : baked.output_meshes()) {
+    for (const glm::dvec3& q : p.positions_m) {
+      glm::vec3 r(q - frame.origin);
+      plo = glm::min(plo, r); phi = glm::max(phi, r);
     }
-    pos_range = std::max({pos_range, hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
-    uv_range = std::max({uv_range, uhi.x - ulo.x, uhi.y - ulo.y});
+    for (const glm::vec2& u : p.uv) { ulo = std::min({ulo, u.x, u.y}); uhi = std::max({uhi, u.x, u.y}); }
   }
+  double pos_range = plo.x <= phi.x ? double(std::max({phi.x - plo.x, phi.y - plo.y, phi.z - plo.z})) : 1.0;
+  double uv_range = double(uhi - ulo);
   DracoSettings ds;
   // Draco's error is per axis; the tolerance is a distance, so sqrt(3) tighter.
   ds.position_bits = quantization_bits(pos_range, pos_tol / std::sqrt(3.0));
   ds.uv_bits = quantization_bits(uv_range, uv_tol);
   ds.speed = opt.draco_speed;
+  // The grid's cube, a little larger than the box so rounding keeps every value inside.
+  ds.position_origin = plo;
+  ds.position_range = float(pos_range * (1.0 + 1e-6)) + 1e-30f;
+  ds.uv_origin = glm::vec2(ulo);
+  ds.uv_range = float(uv_range);
   // Bits given by the user (trade-off sweeps): the check below then allows the
   // quantisation they imply.
   if (opt.position_bits > 0) {
@@ -139,7 +145,7 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
 
   // Meshes: one per source node, one primitive per (atlas, side).
   std::map<int, ordered_json> prims_by_node;
-  for (const OutputPrimitive& p : baked.primitives) {
+  for (const OutputPrimitive& p : baked.output_meshes()) {
     TexturedMesh m;
     m.positions.reserve(p.positions_m.size());
     for (const glm::dvec3& q : p.positions_m) m.positions.emplace_back(q - frame.origin);

@@ -200,6 +200,7 @@ MeasureOutcome run_measure(const MeasureJob& job) {
   AnalyticLights lights;
   MeasureSettings st;
   st.samples = job.samples;
+  st.surface_tolerance_m = job.surface_tolerance_m;
   if (!job.lights_json.empty()) {
     StatusOr<AnalyticLights> l = read_lights_json(job.lights_json);
     if (!l.ok()) { r.status = l.status(); return r; }
@@ -225,7 +226,9 @@ MeasureOutcome run_measure(const MeasureJob& job) {
   };
   for (const OutputErrors& o : m.outputs) {
     row(o.name, o.all, o.spot);
-    if (o.unmatched) t << "  (" << o.unmatched << " points fell on no triangle of " << o.name << ")\n";
+    if (o.unmatched)
+      t << "  (" << o.unmatched << " points have no surface of " << o.name << " facing their way within " << fmt(m.surface_tolerance_m * 1000.0, 3)
+        << " mm: --surface-tolerance)\n";
   }
   if (m.analytic) {
     t << "against the analytic lights (" << job.lights_json << "):\n";
@@ -240,6 +243,7 @@ MeasureOutcome run_measure(const MeasureJob& job) {
   j["points"] = m.points;
   j["spot_points"] = m.spot_points;
   j["area_m2"] = m.area_m2;
+  j["surface_tolerance_m"] = m.surface_tolerance_m;
   j["units"] = "8-bit display levels (largest channel per point); CIEDE2000";
   nlohmann::ordered_json outs = nlohmann::ordered_json::object();
   for (const OutputErrors& o : m.outputs) {

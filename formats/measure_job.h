@@ -17,6 +17,7 @@ struct MeasureJob {
   size_t samples = 200000;
   std::string lights_json;  // optional: analytic lights (examples' lights.json)
   std::string json_out;     // optional: write the figures here
+  double surface_tolerance_m = 0;  // nearest output surface within this shows a point; 0: diagonal / 1000
   ReadOptions read;
   std::function<void(const std::string& line)> log;
 };

@@ -19,6 +19,18 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
   j["input_triangles"] = r.input_triangles;
   j["output_triangles"] = r.output_triangles;
   j["output_vertices"] = r.output_vertices;
+  if (r.simplified) {
+    const SimplifyStats& s = r.simplify;
+    j["simplification"] = {{"triangles_in", s.triangles_in}, {"triangles_after_planar", s.triangles_planar},
+                           {"triangles_out", s.triangles_out}, {"vertices_in", s.vertices_in}, {"vertices_out", s.vertices_out},
+                           {"planar_regions", s.regions}, {"curved_groups_simplified", s.curved_groups},
+                           {"largest_planar_deviation_m", s.planar_deviation_m},
+                           {"largest_curved_deviation_m", s.curved_deviation_m},
+                           {"curved_tolerance_m", s.tolerance_m > 0 ? ordered_json(s.tolerance_m) : ordered_json("automatic")},
+                           {"seconds", {{"planar", s.seconds_planar}, {"curved", s.seconds_curved}}}};
+  } else {
+    j["simplification"] = nullptr;
+  }
   j["degenerate_triangles"] = {{"in_space", r.degenerate_in_space}, {"in_uv", r.degenerate_in_uv}};
   j["charts"] = {{"total", r.charts}, {"from_texcoord_1", r.charts_from_uv1}, {"generated", r.charts_generated},
                  {"back_sides", r.charts_back}, {"split_to_fit_atlas", r.charts_split_to_fit}, {"split_for_detail", r.charts_split_for_detail},

@@ -111,7 +111,7 @@ std::string vrml_text(const Scene& scene, const BakedScene& baked, const std::ve
   o << "Transform {\n  translation " << format_fixed(frame.origin.x, pd) << " " << format_fixed(frame.origin.y, pd) << " "
     << format_fixed(frame.origin.z, pd) << "\n  children [\n";
   std::map<std::pair<int, int>, std::vector<const OutputPrimitive*>> groups;
-  for (const OutputPrimitive& p : baked.primitives) groups[{p.atlas, p.side}].push_back(&p);
+  for (const OutputPrimitive& p : baked.output_meshes()) groups[{p.atlas, p.side}].push_back(&p);
   const double pscale = std::pow(10.0, pd), uscale = std::pow(10.0, ud);
   std::string body;
   for (const auto& kv : groups) {

@@ -9,14 +9,14 @@ namespace lumitex {
 
 OutputFrame output_frame(const BakedScene& b) {
   glm::dvec3 lo(1e300), hi(-1e300);
-  for (const OutputPrimitive& p : b.primitives)
+  for (const OutputPrimitive& p : b.output_meshes())
     for (const glm::dvec3& q : p.positions_m) { lo = glm::min(lo, q); hi = glm::max(hi, q); }
   OutputFrame f;
   if (lo.x > hi.x) return f;
   f.origin = 0.5 * (lo + hi);
   f.extent_m = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-9});
   double min_alt = 0.0;
-  for (const OutputPrimitive& p : b.primitives)
+  for (const OutputPrimitive& p : b.output_meshes())
     for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
       const glm::dvec3 &a = p.positions_m[p.indices[t]], &c = p.positions_m[p.indices[t + 1]], &d = p.positions_m[p.indices[t + 2]];
       double area2 = glm::length(glm::cross(c - a, d - a));

@@ -8,7 +8,7 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
 
 packages=(cmake g++ make pkg-config libglm-dev libtbb-dev libopenimageio-dev
-  libdraco-dev draco libtinygltf-dev nlohmann-json3-dev libstb-dev libgtest-dev zlib1g-dev
+  libdraco-dev draco libtinygltf-dev nlohmann-json3-dev libstb-dev libgtest-dev zlib1g-dev libmeshoptimizer-dev
   python3)
 
 missing=()

@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "exporter/cli/options.h"
+#include "cli/options.h"
 #include "tests/test_util.h"
 
 using namespace lumitex;

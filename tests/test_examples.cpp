@@ -152,7 +152,10 @@ TEST(Examples, CliExportsEachExampleWithATrueReport) {
     size_t two_sided = 0;
     for (const Primitive& p : s.value().primitives)
       if (s.value().materials[p.material].double_sided) two_sided += p.triangle_count();
-    EXPECT_EQ(rep["output_triangles"], s.value().triangle_count() + two_sided);
+    // Every triangle goes into the map; stage 8 writes fewer showing the same texels.
+    EXPECT_EQ(rep["simplification"]["triangles_in"], s.value().triangle_count() + two_sided);
+    EXPECT_EQ(rep["output_triangles"], rep["simplification"]["triangles_out"]);
+    EXPECT_LT(rep["output_triangles"].get<size_t>(), (s.value().triangle_count() + two_sided) / 4) << ex << ": planar rooms shrink";
     EXPECT_EQ(rep["texels"]["baked"].get<uint64_t>(),
               rep["texels"]["centre_inside_triangle"].get<uint64_t>() + rep["texels"]["shifted_to_nearest_side"].get<uint64_t>());
     ASSERT_GE(rep["atlases"]["count"].get<int>(), 1);

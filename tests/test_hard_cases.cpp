@@ -149,7 +149,8 @@ TEST(HardCases, TrianglesSmallerThanATexel) {
     for (int x = 0; x < n; ++x) quad(t, x * s, y * s, s, float(100 + 10000 * x * s), float(100 + 10000 * (x + 1) * s));
   add_mesh(d, "tiny", t, m, false);
   Result r = run(d, "subtexel");
-  EXPECT_EQ(r.report["output_triangles"].get<int>(), 2 * n * n) << "every triangle written";
+  EXPECT_EQ(r.report["simplification"]["triangles_in"].get<int>(), 2 * n * n) << "every triangle baked";
+  EXPECT_EQ(r.report["output_triangles"].get<int>(), 2) << "one flat square, written as two triangles";
   expect_within(r, 1.0, 6.0, 12.0, "sub-texel triangles");
 }
 

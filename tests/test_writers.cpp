@@ -61,9 +61,10 @@ TEST(Writers, VrmlParsesBackToTheBakedResult) {
     EXPECT_FALSE(f.has_color);
     EXPECT_FALSE(f.has_normal);
     EXPECT_EQ(f.viewpoints, 1);  // the scene's camera
-    // Expected: the baked primitives grouped by (atlas, side), in that order.
+    // Expected: the written (simplified) meshes grouped by (atlas, side), in that order.
+    ASSERT_TRUE(baked.is_simplified);
     std::map<std::pair<int, int>, std::vector<const OutputPrimitive*>> groups;
-    for (const OutputPrimitive& p : baked.primitives) groups[{p.atlas, p.side}].push_back(&p);
+    for (const OutputPrimitive& p : baked.output_meshes()) groups[{p.atlas, p.side}].push_back(&p);
     ASSERT_EQ(f.shapes.size(), groups.size()) << ex;
     // Rounded to the decimals the report states, which must keep within the
     // writers' tolerances (extent / 2^17 and 1/8 texel).
@@ -111,9 +112,9 @@ TEST(Writers, DracoPrimitivesDecodeToTheEngineResult) {
                 g.j["extensionsRequired"].end());
     OutputFrame frame = output_frame(baked);
     double pos_tol = position_tolerance_m(frame);
-    // glTF meshes follow the baked primitives by node, then (atlas, side).
+    // glTF meshes follow the written (simplified) primitives by node, then (atlas, side).
     std::map<int, std::vector<const OutputPrimitive*>> by_node;
-    for (const OutputPrimitive& p : baked.primitives) by_node[p.node].push_back(&p);
+    for (const OutputPrimitive& p : baked.output_meshes()) by_node[p.node].push_back(&p);
     size_t mesh = 0, checked = 0;
     for (const auto& kv : by_node) {
       const json& m = g.j["meshes"][mesh++];
@@ -137,7 +138,7 @@ TEST(Writers, DracoPrimitivesDecodeToTheEngineResult) {
         ++checked;
       }
     }
-    EXPECT_EQ(checked, baked.primitives.size());
+    EXPECT_EQ(checked, baked.output_meshes().size());
     // The report's figure is the one measured here.
     json rep = json::parse(slurp(out + "/scene.report.json"));
     EXPECT_LE(rep["outputs"]["gltf"]["quantization"]["worst_texcoord_error_texels"].get<double>(), 0.125);

@@ -32,6 +32,7 @@ struct CliOptions {
   double tonemap_scale = 1.0;
   // lumitex measure IN OUTDIR [--samples N] [--lights FILE] [--json FILE]
   double measure_samples = 200000;
+  double measure_surface_tolerance = 0;  // 0: the scene's diagonal / 1000
   std::string lights_json, json_out;
   bool help = false, version = false;
 };

@@ -1,4 +1,4 @@
-#include "exporter/cli/options.h"
+#include "cli/options.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -115,6 +115,10 @@ const std::vector<Option>& options() {
          o.baseline = true; return Status(); }},
       {"--lightmap-scene", nullptr, "also write <stem>.lightmap.glb: the input on these atlases (atlas uv in TEXCOORD_1, illuminance per corner), for baking them in another tool",
        [](CliOptions& o, const std::string&) { o.lightmap_scene = true; return Status(); }},
+      {"--simplify-tolerance", "METRES", "geometric error curved charts' output meshes may have (default: half a texel of each chart, at most the scene's extent / 1000); planar regions are simplified exactly",
+       [](CliOptions& o, const std::string& v) { return number("--simplify-tolerance", v, 1e-12, 1e9, &o.settings.simplify.tolerance_m); }},
+      {"--no-simplify", nullptr, "write every triangle of the illumination map (no stage 8)",
+       [](CliOptions& o, const std::string&) { o.settings.simplify.enabled = false; return Status(); }},
       {"--chart-cone", "DEG", "a generated chart keeps its normals within this angle of its first triangle's, 1..89 (default 30)",
        [](CliOptions& o, const std::string& v) { return number("--chart-cone", v, 1, 89, &o.settings.charts.cone_degrees); }},
       {"--ignore-texcoord-1", nullptr, "build charts from the geometry even where TEXCOORD_1 exists",
@@ -151,7 +155,7 @@ std::string help_text() {
        "Maps a linear image (a path-traced reference) to 8-bit sRGB with exactly the tone\n"
        "mapping (or false colour) that export used; --scale gives nits per image unit\n"
        "(default 1; 683 for a Cycles render in Blender's watt units).\n\n"
-       "       lumitex measure IN.gltf OUTDIR [--samples N] [--lights lights.json] [--json FILE]\n\n"
+       "       lumitex measure IN.gltf OUTDIR [--samples N] [--lights lights.json] [--json FILE] [--surface-tolerance METRES]\n\n"
        "Measures what each output in OUTDIR shows (the .glb after Draco decoding, the VRML\n"
        "file as parsed, the vertex-colour baseline) against the exact display value at N\n"
        "area-weighted points (default 200000): mean, 99th percentile and maximum error in\n"
@@ -235,6 +239,7 @@ StatusOr<CliOptions> parse_measure_command(int argc, const char* const* argv) {
       {{"--samples"}, true, [](CliOptions& o, const std::string& v) { return number("--samples", v, 1, 1e9, &o.measure_samples); }},
       {{"--lights"}, true, [](CliOptions& o, const std::string& v) { o.lights_json = v; return Status(); }},
       {{"--json"}, true, [](CliOptions& o, const std::string& v) { o.json_out = v; return Status(); }},
+      {{"--surface-tolerance"}, true, [](CliOptions& o, const std::string& v) { return number("--surface-tolerance", v, 1e-12, 1e9, &o.measure_surface_tolerance); }},
       {{"--allow-outside-uris"}, false, [](CliOptions& o, const std::string&) { o.allow_outside_uris = true; return Status(); }},
       {{"--quiet", "-q"}, false, set_quiet},
   };

@@ -7,7 +7,7 @@
 #include <pthread.h>
 #include <unistd.h>
 
-#include "exporter/cli/options.h"
+#include "cli/options.h"
 #include "formats/export_job.h"
 #include "formats/output_dir.h"
 #include "formats/measure_job.h"
@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
     mj.samples = size_t(o.measure_samples);
     mj.lights_json = o.lights_json;
     mj.json_out = o.json_out;
+    mj.surface_tolerance_m = o.measure_surface_tolerance;
     mj.read.allow_outside_uris = o.allow_outside_uris;
     if (!o.quiet) mj.log = [](const std::string& line) { std::cerr << "lumitex: " << line << "\n"; };
     MeasureOutcome m = run_measure(mj);

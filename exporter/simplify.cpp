@@ -1,0 +1,566 @@
+#include "exporter/simplify.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <numeric>
+#include <unordered_map>
+
+#include <meshoptimizer.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include "exporter/pipeline.h"
+
+namespace lumitex {
+
+namespace {
+
+// Ids for positions, equal exactly when the positions are (+0.0 so -0.0 welds).
+std::vector<uint32_t> weld_positions(const std::vector<glm::dvec3>& p, uint32_t* count) {
+  std::vector<uint32_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto key = [&](uint32_t i) { return std::array<double, 3>{p[i].x + 0.0, p[i].y + 0.0, p[i].z + 0.0}; };
+  tbb::parallel_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    auto ka = key(a), kb = key(b);
+    return ka < kb || (ka == kb && a < b);
+  });
+  std::vector<uint32_t> id(p.size());
+  uint32_t next = 0;
+  for (size_t i = 0; i < order.size(); ++i) {
+    if (i > 0 && key(order[i]) == key(order[i - 1])) id[order[i]] = id[order[i - 1]];
+    else id[order[i]] = next++;
+  }
+  *count = next;
+  return id;
+}
+
+struct Region {
+  glm::dvec3 normal{0.0}, point{0.0};
+  // Affine uv of a TEXCOORD_1 chart: uv = uv0 + s * du1 + t * du2 for p - p0 = s * e1 + t * e2.
+  bool check_uv = false;
+  glm::dvec3 e1{0.0}, e2{0.0};
+  glm::dvec2 uv0{0.0}, du1{0.0}, du2{0.0};
+  double g11 = 0, g12 = 0, g22 = 0, det = 0;
+  glm::dvec2 uv_at(const glm::dvec3& p) const {
+    glm::dvec3 d = p - point;
+    double a = glm::dot(d, e1), b = glm::dot(d, e2);
+    double s = (g22 * a - g12 * b) / det, t = (g11 * b - g12 * a) / det;
+    return uv0 + s * du1 + t * du2;
+  }
+};
+
+struct Tri {
+  uint32_t w[3];  // welded vertex ids
+  uint32_t region;
+  bool alive = true;
+};
+
+class PlanarSimplifier {
+public:
+  PlanarSimplifier(const std::vector<OutputPrimitive>& in, const std::vector<Chart>& charts,
+                   const std::vector<int>& atlas_sizes, double planar_tol)
+      : in_(in), charts_(charts), sizes_(atlas_sizes), tol_(planar_tol) {}
+
+  std::vector<OutputPrimitive> run(SimplifyStats* st) {
+    gather();
+    grow_regions();
+    inc_.assign(n_welded_, {});
+    for (uint32_t t = 0; t < tris_.size(); ++t)
+      for (uint32_t w : tris_[t].w) inc_[w].push_back(t);
+    st->regions = regions_.size();
+    for (int pass = 0; pass < 12; ++pass) {
+      size_t done = 0;
+      for (uint32_t v = 0; v < n_welded_; ++v) done += try_collapse(v);
+      if (done == 0) break;
+    }
+    st->planar_deviation_m = deviation_;
+    return rebuild();
+  }
+
+private:
+  void gather() {
+    std::vector<glm::dvec3> all;
+    for (const OutputPrimitive& p : in_) {
+      base_.push_back(uint32_t(all.size()));
+      all.insert(all.end(), p.positions_m.begin(), p.positions_m.end());
+    }
+    welded_of_ = weld_positions(all, &n_welded_);
+    position_.resize(n_welded_);
+    for (size_t i = 0; i < all.size(); ++i) position_[welded_of_[i]] = all[i];
+    for (uint32_t p = 0; p < in_.size(); ++p)
+      for (size_t t = 0; t + 2 < in_[p].indices.size(); t += 3) {
+        Tri tr;
+        for (int k = 0; k < 3; ++k) tr.w[k] = welded_of_[base_[p] + in_[p].indices[t + k]];
+        tr.region = 0;
+        tris_.push_back(tr);
+        tri_prim_.push_back(p);
+        tri_local_.push_back(uint32_t(t / 3));
+      }
+  }
+
+  glm::dvec3 normal_of(const uint32_t w[3]) const {
+    return glm::cross(position_[w[1]] - position_[w[0]], position_[w[2]] - position_[w[0]]);
+  }
+
+  // Connected triangles of one primitive and one chart in one plane with one affine uv.
+  void grow_regions() {
+    struct EdgeUse { uint64_t key; uint32_t tri; };
+    std::vector<EdgeUse> uses;
+    uses.reserve(tris_.size() * 3);
+    for (uint32_t t = 0; t < tris_.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        uint32_t a = tris_[t].w[k], b = tris_[t].w[(k + 1) % 3];
+        if (a != b) uses.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), t});
+      }
+    tbb::parallel_sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+      return x.key < y.key || (x.key == y.key && x.tri < y.tri);
+    });
+    std::vector<uint32_t> off(tris_.size() + 1, 0), nb;
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<uint32_t> fill;
+      if (pass == 1) {
+        for (size_t t = 0; t < tris_.size(); ++t) off[t + 1] += off[t];
+        nb.resize(off.back());
+        fill.assign(off.begin(), off.end() - 1);
+      }
+      for (size_t i = 0; i < uses.size();) {
+        size_t j = i;
+        while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+        for (size_t p = i; p < j; ++p)
+          for (size_t q = i; q < j; ++q)
+            if (uses[p].tri != uses[q].tri) {
+              if (pass == 0) ++off[uses[p].tri + 1];
+              else nb[fill[uses[p].tri]++] = uses[q].tri;
+            }
+        i = j;
+      }
+    }
+    std::vector<uint8_t> done(tris_.size(), 0);
+    std::vector<uint32_t> queue;
+    for (uint32_t seed = 0; seed < tris_.size(); ++seed) {
+      if (done[seed]) continue;
+      const uint32_t rid = uint32_t(regions_.size());
+      Region r;
+      glm::dvec3 n = normal_of(tris_[seed].w);
+      r.normal = glm::length(n) > 0 ? glm::normalize(n) : glm::dvec3(0.0);
+      r.point = position_[tris_[seed].w[0]];
+      const uint32_t prim = tri_prim_[seed];
+      const uint32_t chart = in_[prim].chart[tri_local_[seed]];
+      const OutputPrimitive& op = in_[prim];
+      const double texels = double(sizes_[op.atlas]);
+      if (charts_[chart].from_uv1) {
+        r.check_uv = true;
+        const uint32_t* li = &op.indices[3 * tri_local_[seed]];
+        r.e1 = op.positions_m[li[1]] - op.positions_m[li[0]];
+        r.e2 = op.positions_m[li[2]] - op.positions_m[li[0]];
+        r.point = op.positions_m[li[0]];
+        r.uv0 = glm::dvec2(op.uv[li[0]]);
+        r.du1 = glm::dvec2(op.uv[li[1]]) - r.uv0;
+        r.du2 = glm::dvec2(op.uv[li[2]]) - r.uv0;
+        r.g11 = glm::dot(r.e1, r.e1); r.g12 = glm::dot(r.e1, r.e2); r.g22 = glm::dot(r.e2, r.e2);
+        r.det = r.g11 * r.g22 - r.g12 * r.g12;
+      }
+      regions_.push_back(r);
+      done[seed] = 1;
+      tris_[seed].region = rid;
+      queue.assign(1, seed);
+      const bool usable = glm::length(n) > 0 && (!r.check_uv || r.det > 0);
+      for (size_t qi = 0; usable && qi < queue.size(); ++qi) {
+        uint32_t t = queue[qi];
+        for (uint32_t k = off[t]; k < off[t + 1]; ++k) {
+          uint32_t o = nb[k];
+          if (done[o] || tri_prim_[o] != prim || in_[prim].chart[tri_local_[o]] != chart) continue;
+          if (!joins(r, o, texels)) continue;
+          done[o] = 1;
+          tris_[o].region = rid;
+          queue.push_back(o);
+        }
+      }
+    }
+  }
+
+  bool joins(const Region& r, uint32_t t, double texels) const {
+    glm::dvec3 n = normal_of(tris_[t].w);
+    double len = glm::length(n);
+    if (!(len > 0) || glm::dot(n, r.normal) < std::cos(1.0 * M_PI / 180.0) * len) return false;
+    for (int k = 0; k < 3; ++k)
+      if (std::fabs(glm::dot(position_[tris_[t].w[k]] - r.point, r.normal)) > tol_) return false;
+    if (r.check_uv) {
+      const OutputPrimitive& op = in_[tri_prim_[t]];
+      const uint32_t* li = &op.indices[3 * tri_local_[t]];
+      for (int k = 0; k < 3; ++k) {
+        glm::dvec2 d = (r.uv_at(op.positions_m[li[k]]) - glm::dvec2(op.uv[li[k]])) * texels;
+        if (std::max(std::fabs(d.x), std::fabs(d.y)) > 1.0 / 16.0) return false;
+      }
+    }
+    return true;
+  }
+
+  // The fan of v in one region: whether it is closed (interior) or one open
+  // chain, and the chain's ends.
+  struct Fan {
+    uint32_t region;
+    std::vector<uint32_t> tris;
+    bool interior = false;
+    uint32_t first = 0, last = 0;  // open fan: the neighbours on the region's border
+  };
+
+  bool make_fan(uint32_t v, Fan& f) const {
+    // next/prev neighbour of v in each triangle (counter-clockwise corners).
+    std::vector<std::pair<uint32_t, uint32_t>> np;
+    for (uint32_t t : f.tris) {
+      const Tri& tr = tris_[t];
+      int k = tr.w[0] == v ? 0 : tr.w[1] == v ? 1 : 2;
+      uint32_t a = tr.w[(k + 1) % 3], b = tr.w[(k + 2) % 3];
+      if (a == v || b == v || a == b) return false;
+      np.emplace_back(a, b);
+    }
+    const size_t n = np.size();
+    auto index_with_next = [&](uint32_t x) -> int {
+      int found = -1;
+      for (size_t i = 0; i < n; ++i)
+        if (np[i].first == x) {
+          if (found >= 0) return -2;  // two triangles on one side of an edge
+          found = int(i);
+        }
+      return found;
+    };
+    int start = -1;
+    size_t next_only = 0, prev_only = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (index_with_next(np[i].first) == -2) return false;
+      bool as_prev = false, as_next = false;
+      for (size_t j = 0; j < n; ++j) {
+        as_prev |= np[j].second == np[i].first;
+        as_next |= np[j].first == np[i].second;
+      }
+      if (!as_prev) { ++next_only; start = int(i); f.first = np[i].first; }
+      if (!as_next) { ++prev_only; f.last = np[i].second; }
+    }
+    if (next_only != prev_only || next_only > 1) return false;
+    f.interior = next_only == 0;
+    if (f.interior) start = 0;
+    // Walk the fan: every triangle exactly once, as one cycle or one chain.
+    size_t steps = 0;
+    int cur = start;
+    while (cur >= 0 && steps <= n) {
+      ++steps;
+      uint32_t b = np[size_t(cur)].second;
+      if (!f.interior && b == f.last) break;
+      cur = index_with_next(b);
+      if (cur == start) break;
+    }
+    return steps == n && (f.interior || f.first != f.last);
+  }
+
+  std::vector<uint32_t> neighbours_in(uint32_t u, uint32_t region) const {
+    std::vector<uint32_t> out;
+    for (uint32_t t : inc_[u]) {
+      const Tri& tr = tris_[t];
+      if (!tr.alive || tr.region != region) continue;
+      for (uint32_t w : tr.w)
+        if (w != u) out.push_back(w);
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+  // Smallest quality (2 * area / longest edge^2) of the triangles left if v moves
+  // to u, or -1 if the move turns, collapses or folds a triangle.
+  double collapse_quality(uint32_t v, uint32_t u, const std::vector<Fan>& fans) const {
+    double q = 1e300;
+    for (const Fan& f : fans) {
+      const Region& r = regions_[f.region];
+      std::vector<uint32_t> thirds;
+      for (uint32_t t : f.tris) {
+        const Tri& tr = tris_[t];
+        if (tr.w[0] == u || tr.w[1] == u || tr.w[2] == u) {
+          for (uint32_t w : tr.w)
+            if (w != u && w != v) thirds.push_back(w);
+          continue;
+        }
+        uint32_t w[3];
+        for (int k = 0; k < 3; ++k) w[k] = tr.w[k] == v ? u : tr.w[k];
+        glm::dvec3 n = normal_of(w);
+        double a2 = glm::dot(n, r.normal);
+        double longest = 0;
+        for (int k = 0; k < 3; ++k) {
+          glm::dvec3 e = position_[w[(k + 1) % 3]] - position_[w[k]];
+          longest = std::max(longest, glm::dot(e, e));
+        }
+        double quality = longest > 0 ? a2 / longest : -1;
+        if (!(quality > 1e-6)) return -1;
+        q = std::min(q, quality);
+      }
+      if (thirds.size() != (f.interior ? 2u : 1u)) return -1;
+      // Link condition: u and v share no neighbour but the triangles they share.
+      std::vector<uint32_t> nu = neighbours_in(u, f.region), nv;
+      for (uint32_t t : f.tris)
+        for (uint32_t w : tris_[t].w)
+          if (w != v) nv.push_back(w);
+      std::sort(nv.begin(), nv.end());
+      nv.erase(std::unique(nv.begin(), nv.end()), nv.end());
+      std::vector<uint32_t> common;
+      std::set_intersection(nu.begin(), nu.end(), nv.begin(), nv.end(), std::back_inserter(common));
+      std::sort(thirds.begin(), thirds.end());
+      if (common != thirds) return -1;
+    }
+    return q;
+  }
+
+  bool try_collapse(uint32_t v) {
+    std::vector<uint32_t>& incident = inc_[v];
+    incident.erase(std::remove_if(incident.begin(), incident.end(), [&](uint32_t t) { return !tris_[t].alive; }),
+                   incident.end());
+    if (incident.empty()) return false;
+    std::vector<uint32_t> sorted = incident;
+    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) {
+      return tris_[a].region < tris_[b].region || (tris_[a].region == tris_[b].region && a < b);
+    });
+    std::vector<Fan> fans;
+    for (uint32_t t : sorted) {
+      if (fans.empty() || fans.back().region != tris_[t].region) fans.push_back(Fan{tris_[t].region, {}});
+      fans.back().tris.push_back(t);
+    }
+    for (Fan& f : fans)
+      if (!make_fan(v, f)) return false;
+    std::vector<uint32_t> candidates;
+    const glm::dvec3& pv = position_[v];
+    size_t interior = 0;
+    for (const Fan& f : fans) interior += f.interior;
+    if (interior == fans.size()) {
+      // Inside every region it belongs to (both sides of a double-sided surface
+      // share positions): u must be a neighbour in all of them.
+      for (size_t i = 0; i < fans.size(); ++i) {
+        std::vector<uint32_t> nb;
+        for (uint32_t t : fans[i].tris)
+          for (uint32_t w : tris_[t].w)
+            if (w != v) nb.push_back(w);
+        std::sort(nb.begin(), nb.end());
+        nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+        if (i == 0) { candidates = std::move(nb); continue; }
+        std::vector<uint32_t> both;
+        std::set_intersection(candidates.begin(), candidates.end(), nb.begin(), nb.end(), std::back_inserter(both));
+        candidates = std::move(both);
+      }
+      if (candidates.empty()) return false;
+    } else {
+      if (interior) return false;  // inside one region, on another's border
+      uint32_t a = fans[0].first, b = fans[0].last;
+      for (const Fan& f : fans)
+        if (!((f.first == a && f.last == b) || (f.first == b && f.last == a))) return false;
+      // v on the straight segment from a to b.
+      glm::dvec3 da = position_[a] - pv, db = position_[b] - pv;
+      double la = glm::length(da), lb = glm::length(db);
+      if (!(la > 0 && lb > 0) || glm::dot(da, db) >= 0) return false;
+      glm::dvec3 ab = position_[b] - position_[a];
+      double dist = glm::length(glm::cross(pv - position_[a], ab)) / glm::length(ab);
+      if (dist > tol_) return false;
+      candidates = {a, b};
+    }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    double best_q = -1;
+    uint32_t best = 0;
+    for (uint32_t u : candidates) {
+      double q = collapse_quality(v, u, fans);
+      if (q > best_q) { best_q = q; best = u; }
+    }
+    if (best_q < 0) return false;
+    for (const Fan& f : fans) {
+      const Region& r = regions_[f.region];
+      deviation_ = std::max(deviation_, std::fabs(glm::dot(pv - r.point, r.normal)));
+      for (uint32_t t : f.tris) {
+        Tri& tr = tris_[t];
+        if (tr.w[0] == best || tr.w[1] == best || tr.w[2] == best) { tr.alive = false; continue; }
+        for (uint32_t& w : tr.w)
+          if (w == v) w = best;
+        inc_[best].push_back(t);
+      }
+    }
+    incident.clear();
+    return true;
+  }
+
+  std::vector<OutputPrimitive> rebuild() const {
+    // The output vertex a region uses at a welded position (kept vertices keep theirs).
+    std::unordered_map<uint64_t, uint32_t> local;
+    local.reserve(tris_.size());
+    for (uint32_t t = 0; t < tris_.size(); ++t) {
+      const OutputPrimitive& op = in_[tri_prim_[t]];
+      for (int k = 0; k < 3; ++k) {
+        uint32_t li = op.indices[3 * tri_local_[t] + k];
+        local.emplace((uint64_t(tris_[t].region) << 32) | welded_of_[base_[tri_prim_[t]] + li], li);
+      }
+    }
+    std::vector<OutputPrimitive> out(in_.size());
+    std::vector<std::unordered_map<uint32_t, uint32_t>> renumber(in_.size());
+    for (uint32_t p = 0; p < in_.size(); ++p) {
+      out[p].node = in_[p].node;
+      out[p].atlas = in_[p].atlas;
+      out[p].side = in_[p].side;
+    }
+    for (uint32_t t = 0; t < tris_.size(); ++t) {
+      if (!tris_[t].alive) continue;
+      const uint32_t p = tri_prim_[t];
+      const OutputPrimitive& op = in_[p];
+      OutputPrimitive& o = out[p];
+      for (int k = 0; k < 3; ++k) {
+        uint32_t li = local.at((uint64_t(tris_[t].region) << 32) | tris_[t].w[k]);
+        auto ins = renumber[p].emplace(li, uint32_t(o.positions_m.size()));
+        if (ins.second) {
+          o.positions_m.push_back(op.positions_m[li]);
+          o.uv.push_back(op.uv[li]);
+        }
+        o.indices.push_back(ins.first->second);
+      }
+      o.chart.push_back(op.chart[tri_local_[t]]);
+    }
+    return out;
+  }
+
+  const std::vector<OutputPrimitive>& in_;
+  const std::vector<Chart>& charts_;
+  const std::vector<int>& sizes_;
+  const double tol_;
+  std::vector<uint32_t> base_, welded_of_;
+  uint32_t n_welded_ = 0;
+  std::vector<glm::dvec3> position_;
+  std::vector<Tri> tris_;
+  std::vector<uint32_t> tri_prim_, tri_local_;
+  std::vector<Region> regions_;
+  std::vector<std::vector<uint32_t>> inc_;
+  double deviation_ = 0.0;
+};
+
+// meshoptimizer on each (primitive, generated chart) group, border locked.
+void simplify_curved(std::vector<OutputPrimitive>& prims, const std::vector<Chart>& charts, double tolerance_m,
+                     double max_auto_m, SimplifyStats* st) {
+  struct Group { uint32_t prim, chart; std::vector<uint32_t> tris; };
+  std::vector<Group> groups;
+  for (uint32_t p = 0; p < prims.size(); ++p) {
+    std::map<uint32_t, std::vector<uint32_t>> by_chart;
+    for (uint32_t t = 0; t < prims[p].chart.size(); ++t) by_chart[prims[p].chart[t]].push_back(t);
+    for (auto& kv : by_chart)
+      if (!charts[kv.first].from_uv1 && kv.second.size() > 2) groups.push_back({p, kv.first, std::move(kv.second)});
+  }
+  std::vector<std::vector<uint32_t>> result(groups.size());  // new corner indices (primitive's), empty: unchanged
+  std::vector<double> error(groups.size(), 0.0);
+  tbb::parallel_for(size_t(0), groups.size(), [&](size_t g) {
+    const Group& gr = groups[g];
+    const OutputPrimitive& op = prims[gr.prim];
+    std::unordered_map<uint32_t, uint32_t> to_local;
+    std::vector<uint32_t> back, idx;
+    for (uint32_t t : gr.tris)
+      for (int k = 0; k < 3; ++k) {
+        uint32_t v = op.indices[3 * t + k];
+        auto ins = to_local.emplace(v, uint32_t(back.size()));
+        if (ins.second) back.push_back(v);
+        idx.push_back(ins.first->second);
+      }
+    glm::dvec3 centre(0.0);
+    for (uint32_t v : back) centre += op.positions_m[v];
+    centre /= double(back.size());
+    std::vector<float> pos;
+    for (uint32_t v : back) {
+      glm::dvec3 q = op.positions_m[v] - centre;
+      pos.insert(pos.end(), {float(q.x), float(q.y), float(q.z)});
+    }
+    const Chart& c = charts[gr.chart];
+    double tol = tolerance_m > 0 ? tolerance_m : std::min(max_auto_m, 0.5 / std::max(c.texels_per_metre, 1e-9));
+    float scale = meshopt_simplifyScale(pos.data(), back.size(), 3 * sizeof(float));
+    if (!(scale > 0)) return;
+    std::vector<uint32_t> dst(idx.size());
+    float err = 0;
+    size_t n = meshopt_simplify(dst.data(), idx.data(), idx.size(), pos.data(), back.size(), 3 * sizeof(float), 0,
+                                float(tol / scale), meshopt_SimplifyLockBorder, &err);
+    if (n >= idx.size()) return;
+    dst.resize(n);
+    for (uint32_t& i : dst) i = back[i];
+    result[g] = std::move(dst);
+    error[g] = double(err) * scale;
+  });
+  for (size_t g = 0; g < groups.size(); ++g)
+    if (!result[g].empty()) {
+      ++st->curved_groups;
+      st->curved_deviation_m = std::max(st->curved_deviation_m, error[g]);
+    }
+  // Rebuild the primitives whose groups changed, in triangle order of groups.
+  std::vector<std::vector<size_t>> changed(prims.size());
+  for (size_t g = 0; g < groups.size(); ++g)
+    if (!result[g].empty()) changed[groups[g].prim].push_back(g);
+  for (uint32_t p = 0; p < prims.size(); ++p) {
+    if (changed[p].empty()) continue;
+    OutputPrimitive& op = prims[p];
+    std::vector<uint8_t> replaced(op.chart.size(), 0);
+    for (size_t g : changed[p])
+      for (uint32_t t : groups[g].tris) replaced[t] = 1;
+    std::vector<uint32_t> idx, chart;
+    for (uint32_t t = 0; t < op.chart.size(); ++t)
+      if (!replaced[t]) {
+        idx.insert(idx.end(), op.indices.begin() + 3 * t, op.indices.begin() + 3 * t + 3);
+        chart.push_back(op.chart[t]);
+      }
+    for (size_t g : changed[p]) {
+      idx.insert(idx.end(), result[g].begin(), result[g].end());
+      chart.insert(chart.end(), result[g].size() / 3, groups[g].chart);
+    }
+    // Drop vertices no triangle uses any more.
+    std::vector<int64_t> remap(op.positions_m.size(), -1);
+    OutputPrimitive o;
+    o.node = op.node; o.atlas = op.atlas; o.side = op.side;
+    for (uint32_t& i : idx) {
+      if (remap[i] < 0) {
+        remap[i] = int64_t(o.positions_m.size());
+        o.positions_m.push_back(op.positions_m[i]);
+        o.uv.push_back(op.uv[i]);
+      }
+      i = uint32_t(remap[i]);
+    }
+    o.indices = std::move(idx);
+    o.chart = std::move(chart);
+    op = std::move(o);
+  }
+}
+
+size_t count_triangles(const std::vector<OutputPrimitive>& p) {
+  size_t n = 0;
+  for (const OutputPrimitive& o : p) n += o.indices.size() / 3;
+  return n;
+}
+
+}  // namespace
+
+std::vector<OutputPrimitive> simplify_meshes(const std::vector<OutputPrimitive>& in, const std::vector<Chart>& charts,
+                                             const std::vector<int>& atlas_sizes, const SimplifySettings& settings,
+                                             SimplifyStats* stats) {
+  SimplifyStats st;
+  st.triangles_in = count_triangles(in);
+  for (const OutputPrimitive& p : in) st.vertices_in += p.positions_m.size();
+  glm::dvec3 lo(1e300), hi(-1e300);
+  for (const OutputPrimitive& p : in)
+    for (const glm::dvec3& q : p.positions_m) { lo = glm::min(lo, q); hi = glm::max(hi, q); }
+  const double extent = lo.x <= hi.x ? std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-9}) : 1.0;
+  const double planar_tol = settings.planar_tolerance_m > 0 ? settings.planar_tolerance_m : extent / 1048576.0;
+  st.tolerance_m = settings.tolerance_m > 0 ? settings.tolerance_m : -1.0;
+  auto t0 = std::chrono::steady_clock::now();
+  PlanarSimplifier planar(in, charts, atlas_sizes, planar_tol);
+  std::vector<OutputPrimitive> out = planar.run(&st);
+  auto t1 = std::chrono::steady_clock::now();
+  st.triangles_planar = count_triangles(out);
+  // Curved charts: the given tolerance, or half a texel of each chart, at most extent / 1000.
+  simplify_curved(out, charts, settings.tolerance_m, extent / 1000.0, &st);
+  auto t2 = std::chrono::steady_clock::now();
+  st.triangles_out = count_triangles(out);
+  for (const OutputPrimitive& p : out) st.vertices_out += p.positions_m.size();
+  st.seconds_planar = std::chrono::duration<double>(t1 - t0).count();
+  st.seconds_curved = std::chrono::duration<double>(t2 - t1).count();
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace lumitex
