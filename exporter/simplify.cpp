@@ -53,7 +53,8 @@ struct Region {
 };
 
 struct Tri {
-  uint32_t w[3];  // welded vertex ids
+  uint32_t w[3];   // welded vertex ids
+  uint32_t li[3];  // the primitive's vertex at each corner (the region's copy of that position)
   uint32_t region;
   bool alive = true;
 };
@@ -71,12 +72,44 @@ public:
     for (uint32_t t = 0; t < tris_.size(); ++t)
       for (uint32_t w : tris_[t].w) inc_[w].push_back(t);
     st->regions = regions_.size();
-    for (int pass = 0; pass < 12; ++pass) {
-      size_t done = 0;
-      for (uint32_t v = 0; v < n_welded_; ++v) done += try_collapse(v);
-      if (done == 0) break;
+    // Connected pieces of the welded mesh share no vertex and no triangle, so
+    // each is simplified on its own, in parallel; within one the order is fixed,
+    // so the result does not depend on threads.
+    std::vector<uint32_t> parent(n_welded_);
+    std::iota(parent.begin(), parent.end(), 0u);
+    auto find = [&](uint32_t x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (const Tri& t : tris_)
+      for (int k = 1; k < 3; ++k) {
+        uint32_t a = find(t.w[0]), b = find(t.w[k]);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+      }
+    std::vector<uint32_t> comp_of(n_welded_), comp_offset, comp_vertices(n_welded_);
+    uint32_t n_comp = 0;
+    std::vector<uint32_t> id_of_root(n_welded_, UINT32_MAX);
+    for (uint32_t v = 0; v < n_welded_; ++v) {
+      uint32_t r = find(v);
+      if (id_of_root[r] == UINT32_MAX) id_of_root[r] = n_comp++;
+      comp_of[v] = id_of_root[r];
     }
-    st->planar_deviation_m = deviation_;
+    comp_offset.assign(n_comp + 1, 0);
+    for (uint32_t v = 0; v < n_welded_; ++v) ++comp_offset[comp_of[v] + 1];
+    for (uint32_t c = 0; c < n_comp; ++c) comp_offset[c + 1] += comp_offset[c];
+    {
+      std::vector<uint32_t> fill(comp_offset.begin(), comp_offset.end() - 1);
+      for (uint32_t v = 0; v < n_welded_; ++v) comp_vertices[fill[comp_of[v]]++] = v;
+    }
+    std::vector<double> deviation(n_comp, 0.0);
+    tbb::parallel_for(uint32_t(0), n_comp, [&](uint32_t c) {
+      for (int pass = 0; pass < 12; ++pass) {
+        size_t done = 0;
+        for (uint32_t k = comp_offset[c]; k < comp_offset[c + 1]; ++k) done += try_collapse(comp_vertices[k], &deviation[c]);
+        if (done == 0) break;
+      }
+    });
+    for (double d : deviation) st->planar_deviation_m = std::max(st->planar_deviation_m, d);
     return rebuild();
   }
 
@@ -93,7 +126,10 @@ private:
     for (uint32_t p = 0; p < in_.size(); ++p)
       for (size_t t = 0; t + 2 < in_[p].indices.size(); t += 3) {
         Tri tr;
-        for (int k = 0; k < 3; ++k) tr.w[k] = welded_of_[base_[p] + in_[p].indices[t + k]];
+        for (int k = 0; k < 3; ++k) {
+          tr.li[k] = in_[p].indices[t + k];
+          tr.w[k] = welded_of_[base_[p] + tr.li[k]];
+        }
         tr.region = 0;
         tris_.push_back(tr);
         tri_prim_.push_back(p);
@@ -275,12 +311,11 @@ private:
     double q = 1e300;
     for (const Fan& f : fans) {
       const Region& r = regions_[f.region];
-      std::vector<uint32_t> thirds;
+      size_t shared = 0;
       for (uint32_t t : f.tris) {
         const Tri& tr = tris_[t];
         if (tr.w[0] == u || tr.w[1] == u || tr.w[2] == u) {
-          for (uint32_t w : tr.w)
-            if (w != u && w != v) thirds.push_back(w);
+          ++shared;
           continue;
         }
         uint32_t w[3];
@@ -296,7 +331,22 @@ private:
         if (!(quality > 1e-6)) return -1;
         q = std::min(q, quality);
       }
-      if (thirds.size() != (f.interior ? 2u : 1u)) return -1;
+      if (shared != (f.interior ? 2u : 1u)) return -1;
+    }
+    return q;
+  }
+
+  // Link condition in every region: u and v share no neighbour but the third
+  // corners of the triangles they share (else the collapse would fold the mesh).
+  bool link_ok(uint32_t v, uint32_t u, const std::vector<Fan>& fans) const {
+    for (const Fan& f : fans) {
+      std::vector<uint32_t> thirds;
+      for (uint32_t t : f.tris) {
+        const Tri& tr = tris_[t];
+        if (tr.w[0] == u || tr.w[1] == u || tr.w[2] == u)
+          for (uint32_t w : tr.w)
+            if (w != u && w != v) thirds.push_back(w);
+      }
       // Link condition: u and v share no neighbour but the triangles they share.
       std::vector<uint32_t> nu = neighbours_in(u, f.region), nv;
       for (uint32_t t : f.tris)
@@ -307,12 +357,12 @@ private:
       std::vector<uint32_t> common;
       std::set_intersection(nu.begin(), nu.end(), nv.begin(), nv.end(), std::back_inserter(common));
       std::sort(thirds.begin(), thirds.end());
-      if (common != thirds) return -1;
+      if (common != thirds) return false;
     }
-    return q;
+    return true;
   }
 
-  bool try_collapse(uint32_t v) {
+  bool try_collapse(uint32_t v, double* deviation) {
     std::vector<uint32_t>& incident = inc_[v];
     incident.erase(std::remove_if(incident.begin(), incident.end(), [&](uint32_t t) { return !tris_[t].alive; }),
                    incident.end());
@@ -364,45 +414,48 @@ private:
     }
     std::sort(candidates.begin(), candidates.end());
     candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-    double best_q = -1;
-    uint32_t best = 0;
+    // The candidate leaving the best triangles whose collapse does not fold.
+    std::vector<std::pair<double, uint32_t>> ranked;
     for (uint32_t u : candidates) {
       double q = collapse_quality(v, u, fans);
-      if (q > best_q) { best_q = q; best = u; }
+      if (q > 0) ranked.emplace_back(-q, u);
     }
-    if (best_q < 0) return false;
+    std::sort(ranked.begin(), ranked.end());
+    uint32_t best = UINT32_MAX;
+    for (const auto& c : ranked)
+      if (link_ok(v, c.second, fans)) { best = c.second; break; }
+    if (best == UINT32_MAX) return false;
     for (const Fan& f : fans) {
       const Region& r = regions_[f.region];
-      deviation_ = std::max(deviation_, std::fabs(glm::dot(pv - r.point, r.normal)));
+      *deviation = std::max(*deviation, std::fabs(glm::dot(pv - r.point, r.normal)));
+      // The region's own vertex at u: from a triangle that has both u and v.
+      uint32_t u_local = UINT32_MAX;
+      for (uint32_t t : f.tris)
+        for (int k = 0; k < 3; ++k)
+          if (tris_[t].w[k] == best) u_local = tris_[t].li[k];
       for (uint32_t t : f.tris) {
         Tri& tr = tris_[t];
         if (tr.w[0] == best || tr.w[1] == best || tr.w[2] == best) { tr.alive = false; continue; }
-        for (uint32_t& w : tr.w)
-          if (w == v) w = best;
+        for (int k = 0; k < 3; ++k)
+          if (tr.w[k] == v) { tr.w[k] = best; tr.li[k] = u_local; }
         inc_[best].push_back(t);
       }
     }
+    std::vector<uint32_t>& at_u = inc_[best];
+    if (at_u.size() > 32)
+      at_u.erase(std::remove_if(at_u.begin(), at_u.end(), [&](uint32_t t) { return !tris_[t].alive; }), at_u.end());
     incident.clear();
     return true;
   }
 
   std::vector<OutputPrimitive> rebuild() const {
-    // The output vertex a region uses at a welded position (kept vertices keep theirs).
-    std::unordered_map<uint64_t, uint32_t> local;
-    local.reserve(tris_.size());
-    for (uint32_t t = 0; t < tris_.size(); ++t) {
-      const OutputPrimitive& op = in_[tri_prim_[t]];
-      for (int k = 0; k < 3; ++k) {
-        uint32_t li = op.indices[3 * tri_local_[t] + k];
-        local.emplace((uint64_t(tris_[t].region) << 32) | welded_of_[base_[tri_prim_[t]] + li], li);
-      }
-    }
     std::vector<OutputPrimitive> out(in_.size());
-    std::vector<std::unordered_map<uint32_t, uint32_t>> renumber(in_.size());
+    std::vector<std::vector<uint32_t>> renumber(in_.size());
     for (uint32_t p = 0; p < in_.size(); ++p) {
       out[p].node = in_[p].node;
       out[p].atlas = in_[p].atlas;
       out[p].side = in_[p].side;
+      renumber[p].assign(in_[p].positions_m.size(), UINT32_MAX);
     }
     for (uint32_t t = 0; t < tris_.size(); ++t) {
       if (!tris_[t].alive) continue;
@@ -410,13 +463,14 @@ private:
       const OutputPrimitive& op = in_[p];
       OutputPrimitive& o = out[p];
       for (int k = 0; k < 3; ++k) {
-        uint32_t li = local.at((uint64_t(tris_[t].region) << 32) | tris_[t].w[k]);
-        auto ins = renumber[p].emplace(li, uint32_t(o.positions_m.size()));
-        if (ins.second) {
+        const uint32_t li = tris_[t].li[k];
+        uint32_t& n = renumber[p][li];
+        if (n == UINT32_MAX) {
+          n = uint32_t(o.positions_m.size());
           o.positions_m.push_back(op.positions_m[li]);
           o.uv.push_back(op.uv[li]);
         }
-        o.indices.push_back(ins.first->second);
+        o.indices.push_back(n);
       }
       o.chart.push_back(op.chart[tri_local_[t]]);
     }
@@ -434,7 +488,6 @@ private:
   std::vector<uint32_t> tri_prim_, tri_local_;
   std::vector<Region> regions_;
   std::vector<std::vector<uint32_t>> inc_;
-  double deviation_ = 0.0;
 };
 
 // meshoptimizer on each (primitive, generated chart) group, border locked.
