@@ -70,7 +70,10 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   GltfBuilder g;
   const OutputFrame frame = output_frame(baked);
   double pos_tol = position_tolerance_m(frame);
-  const double uv_tol = uv_tolerance(baked);
+  // Draco's texture coordinates to 1/32 texel: at the writers' common 1/8 texel
+  // the steep rims of a spot moved enough to cost spot_room a p99 of 2.2 levels
+  // (1.5 at 1/32, 1.44 unquantised) for 0.1 % of the file's bytes.
+  const double uv_tol = uv_tolerance(baked) / 4.0;
   int max_atlas = 1;
   for (int s : baked.atlas_sizes) max_atlas = std::max(max_atlas, s);
   GltfWriteStats st;
