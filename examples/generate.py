@@ -243,7 +243,52 @@ def lit_panel():
         f.write("\n")
 
 
+def sphere(centre, radius, segments, rings):
+    """A UV sphere, counter-clockwise seen from outside; per-vertex normals."""
+    pos, nrm, idx = [], [], []
+    for r in range(rings + 1):
+        th = math.pi * r / rings
+        for k in range(segments):
+            a = 2 * math.pi * k / segments
+            n = [math.sin(th) * math.cos(a), math.cos(th), math.sin(th) * math.sin(a)]
+            nrm.append(n)
+            pos.append([centre[i] + radius * n[i] for i in range(3)])
+    for r in range(rings):
+        for k in range(segments):
+            a = r * segments + k
+            b = r * segments + (k + 1) % segments
+            c, d = a + segments, b + segments
+            if r > 0:
+                idx += [a, b, d]
+            if r < rings - 1:
+                idx += [a, d, c]
+    return {"pos": pos, "uv": [], "idx": idx, "normals": nrm}
+
+
+def curved_spot():
+    """A 0.6 m sphere on a floor under a spot whose rim crosses the sphere: the
+    curved case for the simplification stage (docs/ENGINE.md)."""
+    folder = os.path.join(HERE, "curved_spot")
+    os.makedirs(folder, exist_ok=True)
+    lights = [{"type": "spot", "position": [0.8, 2.6, 0.4], "direction": [-0.35, -1.0, -0.2],
+               "intensity_cd": 3000.0, "inner_deg": 14.0, "outer_deg": 22.0}]
+    ambient = 15.0
+    g = Gltf()
+    floor_mat = g.material({"name": "floor", "pbrMetallicRoughness": {"baseColorFactor": [0.6, 0.6, 0.6, 1], "metallicFactor": 0.0}})
+    ball_mat = g.material({"name": "ball", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.45, 0.3, 1], "metallicFactor": 0.0}})
+    floor = grid([-2, 0, 2], [4, 0, 0], [0, 0, -4], 20, 20)
+    g.mesh("floor", floor, floor_mat, lit(floor, lights, ambient))
+    ball = sphere([0.0, 0.6, 0.0], 0.6, 48, 24)
+    g.mesh("ball", ball, ball_mat, [round(illuminance(lights, ambient, p, n), 4) for p, n in zip(ball["pos"], ball["normals"])])
+    g.camera("view", [2.2, 1.8, 2.6], [0.0, 0.5, 0.0], 50)
+    g.save(folder)
+    with open(os.path.join(folder, "lights.json"), "w") as f:
+        json.dump({"ambient_lux": ambient, "lights": lights}, f, indent=1)
+        f.write("\n")
+
+
 if __name__ == "__main__":
     spot_room()
     lit_panel()
-    print("wrote", os.path.join(HERE, "spot_room"), "and", os.path.join(HERE, "lit_panel"))
+    curved_spot()
+    print("wrote", ", ".join(os.path.join(HERE, n) for n in ("spot_room", "lit_panel", "curved_spot")))

@@ -339,3 +339,37 @@ TEST(Simplify, DracoSharedVerticesDecodeToOnePlace) {
 
 }  // namespace
 }  // namespace lumitex
+
+namespace lumitex {
+namespace {
+
+// examples/curved_spot (a sphere under a spot whose rim crosses it): simplified
+// and full outputs measure alike, within what the tolerance can move.
+TEST(Simplify, CurvedExampleMeasuresLikeTheFullMesh) {
+  const std::string in = test::source_path("examples/curved_spot/scene.gltf");
+  json m[2];
+  for (int full = 0; full < 2; ++full) {
+    std::string out = test::temp_dir(std::string("curved_") + (full ? "full" : "simplified"));
+    test::RunResult r = test::run_cli("export " + in + " -o " + out + " --quiet" + (full ? " --no-simplify" : ""));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    json rep = json::parse(test::slurp(out + "/scene.report.json"));
+    if (!full) {
+      EXPECT_LT(rep["output_triangles"].get<int>(), rep["simplification"]["triangles_in"].get<int>() * 3 / 4);
+      EXPECT_GT(rep["simplification"]["curved_groups_simplified"].get<int>(), 0);
+      EXPECT_LT(rep["simplification"]["largest_curved_deviation_m"].get<double>(), 0.6 / 100.0) << "under 1 % of the radius";
+    }
+    r = test::run_cli("measure " + in + " " + out + " --quiet --samples 50000 --json " + out + "/measure.json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    m[full] = json::parse(test::slurp(out + "/measure.json"));
+  }
+  for (const char* o : {"gltf", "vrml"}) {
+    const json &a = m[0]["outputs"][o], &b = m[1]["outputs"][o];
+    EXPECT_EQ(a["unmatched_points"], 0) << o;
+    EXPECT_NEAR(a["all"]["mean"].get<double>(), b["all"]["mean"].get<double>(), 0.05) << o;
+    EXPECT_NEAR(a["all"]["p99"].get<double>(), b["all"]["p99"].get<double>(), 0.25) << o;
+    EXPECT_NEAR(a["spot"]["mean"].get<double>(), b["spot"]["mean"].get<double>(), 0.05) << o;
+  }
+}
+
+}  // namespace
+}  // namespace lumitex
