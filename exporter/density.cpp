@@ -26,6 +26,22 @@ double vertex_y(const Scene& s, const Primitive& pr, const Material& m, uint32_t
   return luminance_y(m.color * (kd * seen + m.ktd * through) * float(1.0 / M_PI) + m.self_lum_nits);
 }
 
+// The noise of that value: the same formula with the illuminance's standard
+// error in place of the illuminance (no self-luminance); 0 where unknown.
+double vertex_y_sigma(const Primitive& pr, const Material& m, uint32_t v, int side, bool illum) {
+  const bool has_f = !pr.illuminance_front_sigma_lux.empty(), has_b = !pr.illuminance_back_sigma_lux.empty();
+  if (!has_f && !has_b) return 0.0;
+  glm::vec3 sf = has_f ? pr.illuminance_front_sigma_lux[v] : glm::vec3(0.0f);
+  glm::vec3 sb = has_b ? pr.illuminance_back_sigma_lux[v] : glm::vec3(0.0f);
+  glm::vec3 seen = side ? sb : sf, through = side ? sf : sb;
+  if (illum) return luminance_y(seen);
+  float kd = m.kd_from_ktd ? 1.0f - m.ktd : m.kd;
+  return luminance_y(m.color * (kd * seen + m.ktd * through) * float(1.0 / M_PI));
+}
+
+// Differences up to this many standard errors are taken as the bake's noise.
+constexpr double kNoiseSigmas = 2.0;
+
 struct TriangleNeed {
   double texture = 0.0, detail = 0.0;
 };
@@ -53,15 +69,23 @@ TriangleNeed triangle_need(const Scene& s, const SurfaceTriangle& t, int side, b
     }
   }
 
-  double y[3], d[3];
+  double y[3], d[3], noise[3];
   for (int k = 0; k < 3; ++k) {
     y[k] = vertex_y(s, pr, m, v[k], side, illum);
     d[k] = display(y[k]);
+    // The display value's standard error, through the display curve's slope there.
+    const double sy = vertex_y_sigma(pr, m, v[k], side, illum);
+    noise[k] = sy > 0 ? 0.5 * std::fabs(display(y[k] + sy) - display(std::max(0.0, y[k] - sy))) : 0.0;
   }
+  // A step between two vertices counts only beyond the noise of their difference.
+  auto beyond_noise = [&](int a, int b) {
+    double step = d[b] - d[a], n = kNoiseSigmas * std::sqrt(noise[a] * noise[a] + noise[b] * noise[b]);
+    return step > 0 ? std::max(0.0, step - n) : std::min(0.0, step + n);
+  };
   // |grad d|^2 = D^T G^-1 D, with G the Gram matrix of the edges and D the value steps.
   double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
   double det = g11 * g22 - g12 * g12;
-  double d1 = d[1] - d[0], d2 = d[2] - d[0];
+  double d1 = beyond_noise(0, 1), d2 = beyond_noise(0, 2);
   if (det > 0) {
     double grad2 = (g22 * d1 * d1 - 2 * g12 * d1 * d2 + g11 * d2 * d2) / det;
     if (grad2 > 0) need.detail = std::sqrt(grad2) / (2.0 * tol);

@@ -97,6 +97,8 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   rep.warnings = scene.warnings;
   rep.input_primitives = scene.primitives.size();
   rep.input_triangles = scene.triangle_count();
+  for (const Primitive& p : scene.primitives)
+    rep.primitives_with_noise += !p.illuminance_front_sigma_lux.empty() || !p.illuminance_back_sigma_lux.empty();
   StageClock clock(rep);
 
   // 1. What the scene looks like: statistics for the display mapping, computed

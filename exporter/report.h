@@ -16,6 +16,7 @@ struct DensitySummary {
 struct Report {
   std::string input;
   size_t input_primitives = 0, input_triangles = 0;
+  size_t primitives_with_noise = 0;   // with _ILLUMINANCE_*_SIGMA: noise not taken as detail
   size_t degenerate_in_space = 0;     // zero-area triangles: baked nothing, not written
   size_t degenerate_in_uv = 0;        // zero area in the chart: baked nothing (still written)
   size_t output_triangles = 0, output_vertices = 0;  // as written (after simplification)

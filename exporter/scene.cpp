@@ -65,6 +65,9 @@ Status validate_scene(const Scene& s) {
     if (p.material < 0 || p.material >= int(s.materials.size())) return Status::error(where(s, p) + ": no material");
     if (p.illuminance_front_lux.size() != n || p.illuminance_back_lux.size() != n)
       return Status::error(where(s, p) + ": illuminance attributes do not match POSITION's count");
+    if ((!p.illuminance_front_sigma_lux.empty() && p.illuminance_front_sigma_lux.size() != n) ||
+        (!p.illuminance_back_sigma_lux.empty() && p.illuminance_back_sigma_lux.size() != n))
+      return Status::error(where(s, p) + ": illuminance noise attributes do not match POSITION's count");
     if (!p.uv0.empty() && p.uv0.size() != n) return Status::error(where(s, p) + ": TEXCOORD_0 does not match POSITION's count");
     if (!p.uv1.empty() && p.uv1.size() != n) return Status::error(where(s, p) + ": TEXCOORD_1 does not match POSITION's count");
     if (p.indices.size() % 3) return Status::error(where(s, p) + ": index count is not a multiple of 3");
@@ -91,6 +94,13 @@ Status validate_scene(const Scene& s) {
         return Status::error(o.str());
       }
       for (int side = 0; side < 2; ++side) {
+        const std::vector<glm::vec3>& sigma = side ? p.illuminance_back_sigma_lux : p.illuminance_front_sigma_lux;
+        if (!sigma.empty() && bad_lux(sigma[v])) {
+          std::ostringstream o;
+          o << where(s, p) << ": " << (side ? "_ILLUMINANCE_BACK_SIGMA" : "_ILLUMINANCE_FRONT_SIGMA") << " of vertex " << v
+            << " is " << sigma[v].x << ", " << sigma[v].y << ", " << sigma[v].z << " (must be finite and >= 0 lux)";
+          return Status::error(o.str());
+        }
         const glm::vec3& e = side ? p.illuminance_back_lux[v] : p.illuminance_front_lux[v];
         if (bad_lux(e)) {
           std::ostringstream o;

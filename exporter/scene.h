@@ -58,6 +58,10 @@ struct Primitive {
   std::vector<glm::vec2> uv1;                  // TEXCOORD_1 (user lightmap UVs), empty if absent
   std::vector<glm::vec3> illuminance_front_lux;  // linear RGB, the CCW normal's side
   std::vector<glm::vec3> illuminance_back_lux;   // linear RGB, the other side (zeros if absent)
+  // Optional: the Monte-Carlo standard error of each vertex's illuminance, lux
+  // (_ILLUMINANCE_FRONT_SIGMA / _BACK_SIGMA). Empty: unknown, taken as exact. The
+  // density rule counts no difference within this noise as detail.
+  std::vector<glm::vec3> illuminance_front_sigma_lux, illuminance_back_sigma_lux;
   std::vector<uint32_t> indices;               // 3 per triangle, counter-clockwise = front
   std::vector<glm::vec3> color0;               // COLOR_0 (linear RGB), read only for `measure`
   size_t triangle_count() const { return indices.size() / 3; }

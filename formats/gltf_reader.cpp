@@ -253,6 +253,15 @@ struct Reader {
       if (!is_float) return Status::error(where + ": _ILLUMINANCE_BACK must be VEC3 FLOAT");
       if (back.size() != pos.size()) return Status::error(where + ": _ILLUMINANCE_BACK has " + std::to_string(back.size() / 3) + " elements, POSITION " + std::to_string(n));
     }
+    std::vector<double> sigma[2];
+    for (int side = 0; side < 2 && !opt.shown_output; ++side) {
+      const char* name = side ? "_ILLUMINANCE_BACK_SIGMA" : "_ILLUMINANCE_FRONT_SIGMA";
+      if (attr(name) < 0) continue;
+      LUMITEX_RETURN_IF_ERROR(read_accessor(attr(name), where, name, TINYGLTF_TYPE_VEC3, &sigma[side], &is_float));
+      if (!is_float) return Status::error(where + ": " + name + " must be VEC3 FLOAT");
+      if (sigma[side].size() != pos.size())
+        return Status::error(where + ": " + name + " has " + std::to_string(sigma[side].size() / 3) + " elements, POSITION " + std::to_string(n));
+    }
     if (attr("TEXCOORD_0") >= 0) {
       LUMITEX_RETURN_IF_ERROR(read_accessor(attr("TEXCOORD_0"), where, "TEXCOORD_0", TINYGLTF_TYPE_VEC2, &uv0));
       if (uv0.size() / 2 != n) return Status::error(where + ": TEXCOORD_0 and POSITION differ in count");
@@ -308,6 +317,12 @@ struct Reader {
       out->positions_m[v] = glm::dvec3(world * glm::dvec4(pos[3 * v], pos[3 * v + 1], pos[3 * v + 2], 1.0));
       out->illuminance_front_lux[v] = glm::vec3(front[3 * v], front[3 * v + 1], front[3 * v + 2]);
       if (!back.empty()) out->illuminance_back_lux[v] = glm::vec3(back[3 * v], back[3 * v + 1], back[3 * v + 2]);
+    }
+    for (int side = 0; side < 2; ++side) {
+      if (sigma[side].empty()) continue;
+      std::vector<glm::vec3>& dst = side ? out->illuminance_back_sigma_lux : out->illuminance_front_sigma_lux;
+      dst.resize(n);
+      for (size_t v = 0; v < n; ++v) dst[v] = glm::vec3(sigma[side][3 * v], sigma[side][3 * v + 1], sigma[side][3 * v + 2]);
     }
     if (!uv0.empty()) {
       out->uv0.resize(n);

@@ -2,6 +2,10 @@
 // illumination varies, one texel where nothing varies; clamps and splits.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 #include "exporter/density.h"
 #include "exporter/pipeline.h"
 #include "tests/test_util.h"
@@ -113,4 +117,63 @@ TEST(Density, ChartLargerThanAnAtlasIsSplit) {
     tris += c.triangles.size();
   }
   EXPECT_EQ(tris, 800u);  // every triangle in exactly one piece
+}
+
+namespace {
+
+// Uniform noise in [-1, 1) from a vertex index (deterministic).
+double hash_noise(uint32_t i) {
+  uint32_t x = i * 2654435761u;
+  x ^= x >> 15; x *= 2246822519u; x ^= x >> 13; x *= 3266489917u; x ^= x >> 16;
+  return double(x) / 2147483648.0 - 1.0;
+}
+
+struct Baked { uint64_t texels; size_t charts, split; double rim_density; };
+
+// A 6 x 6 m floor of 60 x 60 quads: a smooth gradient and a spot whose rim
+// (200 -> 2000 lux over 0.3 m around 0.5 m from the centre) is real detail.
+// `noise`: each vertex's value times 1 + noise * U[-1, 1); `sigma`: the
+// _ILLUMINANCE_FRONT_SIGMA a bake with that noise would report.
+Baked bake_floor(double noise, bool sigma) {
+  auto clean = [](double x, double y) {
+    double r = std::hypot(x - 3.0, y - 3.0);
+    double t = std::clamp((r - 0.35) / 0.3, 0.0, 1.0);
+    return (200.0 + 20.0 * x) + 1800.0 * (1.0 - t);
+  };
+  Scene s = plane(6, 6, 60, [&](double x, double y) { return float(clean(x, y)); });
+  Primitive& p = s.primitives[0];
+  for (uint32_t v = 0; v < p.positions_m.size(); ++v) {
+    double e = clean(p.positions_m[v].x, p.positions_m[v].y);
+    p.illuminance_front_lux[v] = glm::vec3(float(e * (1.0 + noise * hash_noise(v))));
+    if (sigma) p.illuminance_front_sigma_lux.push_back(glm::vec3(float(e * noise / std::sqrt(3.0))));
+  }
+  EXPECT_TRUE(validate_scene(s).ok());
+  StatusOr<BakedScene> b = bake_scene(s, ExportSettings(), nullptr);
+  EXPECT_TRUE(b.ok());
+  Baked r{b.value().report.texels_baked(), b.value().charts.size(), b.value().report.charts_split_for_detail, 0.0};
+  // Density of the chart holding the spot's rim (0.5 m from the centre).
+  for (const Chart& c : b.value().charts)
+    for (uint32_t t : c.triangles) {
+      glm::dvec3 q[3];
+      triangle_positions(s, b.value().surface.triangles[t], q);
+      glm::dvec3 m = (q[0] + q[1] + q[2]) / 3.0;
+      if (std::fabs(std::hypot(m.x - 3.0, m.y - 3.0) - 0.5) < 0.05) r.rim_density = std::max(r.rim_density, c.texels_per_metre);
+    }
+  return r;
+}
+
+}  // namespace
+
+// Monte-Carlo noise is not detail: with its standard error given, a noisy map
+// gets about the texels and charts of the clean one, and the spot's rim keeps
+// its density; without it, the noise is bought as texels.
+TEST(Density, NoiseWithinItsStandardErrorIsNotDetail) {
+  Baked clean = bake_floor(0.0, false), noisy = bake_floor(0.2, false), measured = bake_floor(0.2, true);
+  EXPECT_GT(double(noisy.texels), 2.0 * double(clean.texels)) << "the noise alone must cost texels, or this test shows nothing";
+  EXPECT_LE(double(measured.texels), 1.5 * double(clean.texels));
+  EXPECT_LE(measured.split, clean.split + 2);
+  EXPECT_GE(measured.rim_density, 0.7 * clean.rim_density) << "the real edge keeps its texels";
+  std::printf("texels clean %llu noisy %llu measured %llu; splits %zu %zu %zu; rim %.0f %.0f %.0f texels/m\n",
+              (unsigned long long)clean.texels, (unsigned long long)noisy.texels, (unsigned long long)measured.texels,
+              clean.split, noisy.split, measured.split, clean.rim_density, noisy.rim_density, measured.rim_density);
 }
