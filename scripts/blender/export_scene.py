@@ -24,6 +24,7 @@ import time
 
 import bpy
 import bmesh
+import mathutils
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import lumitex_blender as lb  # noqa: E402
@@ -119,6 +120,80 @@ def flip_all(meshes):
         me.update()
 
 
+def backs_to_bake(scene, objects):
+    """The objects some of whose faces' back sides a light, an emitter or a camera
+    can reach, decided before baking (a back bake costs as much as the front's).
+
+    A closed mesh (every edge shared by two faces) shows its back sides only
+    towards its inside: they are needed when a light, camera or emitting vertex
+    lies behind the nearest surface point. An open mesh's face may get light on
+    its back from anything behind its plane: its backs are needed when a light,
+    camera or vertex of another object lies more than 1 mm behind the plane of one
+    of its faces. Returns ({object name: reason}, [names skipped])."""
+    import numpy as np
+    probes = []  # world points that light or see
+    for ob in scene.objects:
+        if ob.type in ('LIGHT', 'CAMERA') and not ob.hide_render:
+            probes.append(tuple(ob.matrix_world.translation))
+    emitters = set()
+    for mat in bpy.data.materials:
+        node = principled(mat)
+        if node is not None and node.inputs["Emission Strength"].default_value > 0 and \
+                max(node.inputs["Emission"].default_value[:3]) > 0:
+            emitters.add(mat.name)
+    world_vertices = {}
+    for ob in objects:
+        me = ob.data
+        co = np.empty(len(me.vertices) * 3)
+        me.vertices.foreach_get("co", co)
+        co = co.reshape(-1, 3)
+        m = np.array(ob.matrix_world)
+        world_vertices[ob.name] = co @ m[:3, :3].T + m[:3, 3]
+        mats = {slot.material.name for slot in ob.material_slots if slot.material is not None}
+        if mats & emitters:
+            probes.extend(map(tuple, world_vertices[ob.name][::max(1, len(co) // 200)]))
+    needed, skipped = {}, []
+    for ob in objects:
+        me = ob.data
+        bm = bmesh.new()
+        bm.from_mesh(me)
+        closed = len(bm.edges) > 0 and all(e.is_manifold and e.is_contiguous for e in bm.edges)
+        bm.free()
+        reason = None
+        if closed:
+            inv = ob.matrix_world.inverted()
+            for p in probes:
+                q = inv @ mathutils.Vector(p)
+                ok, loc, nrm, _ = ob.closest_point_on_mesh(q)
+                if ok and (q - loc).dot(nrm) < -1e-6:
+                    reason = "closed, with a light, camera or emitter inside"
+                    break
+        else:
+            polys = me.polygons
+            nrm = np.empty(len(polys) * 3)
+            ctr = np.empty(len(polys) * 3)
+            polys.foreach_get("normal", nrm)
+            polys.foreach_get("center", ctr)
+            m = np.array(ob.matrix_world)
+            normal_m = np.linalg.inv(m[:3, :3]).T
+            nrm = nrm.reshape(-1, 3) @ normal_m.T
+            nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-30)
+            ctr = ctr.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
+            others = [v[::max(1, len(v) // 2000)] for name, v in world_vertices.items() if name != ob.name]
+            pts = np.concatenate([np.array(probes).reshape(-1, 3)] + others) if (probes or others) else np.zeros((0, 3))
+            offset = np.einsum("ij,ij->i", nrm, ctr)
+            for i in range(0, len(pts), 4096):
+                behind = pts[i:i + 4096] @ nrm.T - offset[None, :] < -1e-3
+                if behind.any():
+                    reason = "open, with something behind a face"
+                    break
+        if reason:
+            needed[ob.name] = reason
+        else:
+            skipped.append(ob.name)
+    return needed, skipped
+
+
 def bake_side(objects, name):
     """Bakes diffuse DIRECT + INDIRECT (no COLOR) for all objects into a corner
     colour attribute called `name`; returns {object name: flat list of RGB}."""
@@ -147,21 +222,29 @@ def bake_side(objects, name):
     return out
 
 
-def store_illuminance(ob, name, rgba):
-    """Stores baked values as a FLOAT_VECTOR corner attribute in lux.
+def store_illuminance(ob, name, halves):
+    """Stores baked values as a FLOAT_VECTOR corner attribute in lux, and their
+    Monte-Carlo standard error as `name`_SIGMA.
 
-    Cycles bakes every face corner on its own, so the corners that meet at one
-    vertex on one plane (same point, same normal: the same illuminance) hold
-    independent Monte-Carlo estimates; they are averaged, which divides the
-    noise's variance by their number (about 6 inside a refined flat surface).
-    Corners on faces with other normals (a crease) keep their own value.
+    `halves` are two bakes of half the samples each with different seeds (the
+    cost of one bake): their mean is the value, and |a - b| / 2 estimates its
+    standard error. (The corners Cycles bakes at one vertex are no independent
+    estimates: their spread is ~0.03 % where the bake's noise is percents.) One
+    vertex's estimate has a single degree of freedom, so it is blended with the
+    object's median relative error times the value. lumitex's density rule counts
+    no difference within 2 standard errors as detail (docs/USAGE.md). With one
+    bake (1 sample) no error is written.
+    Corners meeting at one vertex on one plane (the same point and normal) are
+    averaged; corners on faces with other normals (a crease) keep their own.
     (Baked with the faces reversed, the values are stored before the faces are
-    reversed back: bmesh keeps corner data with its vertex when it reverses.)"""
+    reversed back: bmesh keeps corner data with its vertex when it reverses.)
+    Returns (largest value, median relative standard error or None)."""
     me = ob.data
     n = len(me.loops)
-    for v in rgba:
-        if not math.isfinite(v):
-            lb.fail("object %s: Cycles baked a non-finite value" % ob.name)
+    for rgba in halves:
+        for v in rgba:
+            if not math.isfinite(v):
+                lb.fail("object %s: Cycles baked a non-finite value" % ob.name)
     groups = {}
     key_of = [None] * n
     for poly in me.polygons:
@@ -170,23 +253,57 @@ def store_illuminance(ob, name, rgba):
         for li in range(poly.loop_start, poly.loop_start + poly.loop_total):
             key = (me.loops[li].vertex_index, nkey)
             key_of[li] = key
-            acc = groups.setdefault(key, [0.0, 0.0, 0.0, 0])
+            groups.setdefault(key, []).append(li)
+    mean, sigma = {}, {}
+    relative = []
+    for key, loops in groups.items():
+        k = len(loops)
+        per_half = [[sum(h[li * 4 + c] for li in loops) / k for c in range(3)] for h in halves]
+        m = [sum(ph[c] for ph in per_half) / len(per_half) for c in range(3)]
+        mean[key] = m
+        if len(halves) == 2:
+            sigma[key] = [0.5 * abs(per_half[0][c] - per_half[1][c]) for c in range(3)]
             for c in range(3):
-                acc[c] += rgba[li * 4 + c]
-            acc[3] += 1
+                if m[c] > 0:
+                    relative.append(sigma[key][c] / m[c])
+    relative.sort()
+    median_rel = relative[len(relative) // 2] if relative else None
     rgb = [0.0] * (n * 3)
+    err = [0.0] * (n * 3)
     worst = 0.0
     for li in range(n):
-        acc = groups[key_of[li]]
+        key = key_of[li]
+        m = mean[key]
+        s = sigma.get(key)
         for c in range(3):
-            v = max(acc[c] / acc[3], 0.0) * lb.LUX_PER_DIFFUSE_BAKE
-            rgb[li * 3 + c] = v
-            worst = max(worst, v)
-    if name in me.attributes:
-        me.attributes.remove(me.attributes[name])
-    attr = me.attributes.new(name, 'FLOAT_VECTOR', 'CORNER')
-    attr.data.foreach_set("vector", rgb)
-    return worst
+            v = max(m[c], 0.0)
+            rgb[li * 3 + c] = v * lb.LUX_PER_DIFFUSE_BAKE
+            worst = max(worst, rgb[li * 3 + c])
+            if s is not None:
+                typical = (median_rel or 0.0) * v
+                err[li * 3 + c] = math.sqrt(0.5 * (s[c] ** 2 + typical ** 2)) * lb.LUX_PER_DIFFUSE_BAKE
+    attrs = [(name, rgb)] + ([(name + "_SIGMA", err)] if len(halves) == 2 else [])
+    for attr_name, values in attrs:
+        if attr_name in me.attributes:
+            me.attributes.remove(me.attributes[attr_name])
+        attr = me.attributes.new(attr_name, 'FLOAT_VECTOR', 'CORNER')
+        attr.data.foreach_set("vector", values)
+    return worst, median_rel
+
+
+def bake_halves(objects, samples):
+    """Two bakes of half the samples with seeds 1 and 2 (one bake if samples is 1)."""
+    scene = bpy.context.scene
+    if samples < 2:
+        return [bake_side(objects, "lumitex_bake")]
+    halves = []
+    for seed in (1, 2):
+        scene.cycles.samples = samples // 2
+        scene.cycles.seed = seed
+        halves.append(bake_side(objects, "lumitex_bake"))
+    scene.cycles.samples = samples
+    scene.cycles.seed = 1
+    return halves
 
 
 def back_lit_materials(objects, back):
@@ -326,19 +443,32 @@ def main():
     rewired, restore_materials = lb.make_materials_lambertian()
     lb.log("%d materials baked as Lambertian diffuse + emission" % rewired)
     lb.log("baking the front sides (%d samples)..." % opts["samples"])
-    front = bake_side(objects, "lumitex_bake")
-    worst_front = {ob.name: store_illuminance(ob, "ILLUMINANCE_FRONT", front[ob.name]) for ob in objects}
-    lb.log("front sides baked in %.1f s; baking the back sides..." % (time.time() - t1))
+    front = bake_halves(objects, opts["samples"])
+    worst_front = {ob.name: store_illuminance(ob, "ILLUMINANCE_FRONT", [h[ob.name] for h in front]) for ob in objects}
+    lb.log("front sides baked in %.1f s" % (time.time() - t1))
     t2 = time.time()
-    flip_all(meshes)
-    back = bake_side(objects, "lumitex_bake")
-    worst_back = {ob.name: store_illuminance(ob, "ILLUMINANCE_BACK", back[ob.name]) for ob in objects}
-    lit_back = back_lit_materials(objects, back)
-    flip_all(meshes)
+    needed, skipped = backs_to_bake(scene, objects)
+    if skipped:
+        lb.log("back sides not baked (no light, emitter or camera can reach them): %s" % ", ".join(sorted(skipped)))
+    back_objects = [ob for ob in objects if ob.name in needed]
+    back_meshes = [me for ob, me in zip(objects, meshes) if ob.name in needed]
+    worst_back, lit_back = {}, set()
+    if back_objects:
+        lb.log("baking the back sides of %s..." % ", ".join("%s (%s)" % (ob.name, needed[ob.name]) for ob in back_objects))
+        flip_all(back_meshes)
+        back = bake_halves(back_objects, opts["samples"])
+        worst_back = {ob.name: store_illuminance(ob, "ILLUMINANCE_BACK", [h[ob.name] for h in back]) for ob in back_objects}
+        lit_back = set().union(*(back_lit_materials(back_objects, h) for h in back))
+        flip_all(back_meshes)
+    for ob in objects:
+        worst_back.setdefault(ob.name, (0.0, None))
     lb.log("back sides baked in %.1f s" % (time.time() - t2))
     restore_materials()
     for ob in objects:
-        lb.log("%s: max %.4g lux front, %.4g lux back" % (ob.name, worst_front[ob.name], worst_back[ob.name]))
+        pct = lambda r: "n/a" if r is None else "%.2f %%" % (100 * r)
+        lb.log("%s: max %.4g lux front, %.4g lux back; median standard error %s front, %s back"
+               % (ob.name, worst_front[ob.name][0], worst_back[ob.name][0], pct(worst_front[ob.name][1]),
+                  pct(worst_back[ob.name][1])))
 
     bpy.ops.object.select_all(action='DESELECT')
     result = bpy.ops.export_scene.gltf(

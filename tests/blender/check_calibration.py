@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Checks the Cycles-to-lux calibration on the exported calibration scene:
 every vertex's _ILLUMINANCE_FRONT against the analytic illuminance of the
-point light, _ILLUMINANCE_BACK zero, and the same value in R, G and B (the
+point light, _ILLUMINANCE_BACK zero or absent (nothing is behind the plane, so
+the export skips its back bake), a _ILLUMINANCE_FRONT_SIGMA, and the same value in R, G and B (the
 bake leaves the material's colour out).
 
     /usr/bin/python3 check_calibration.py SCENE.gltf [--json OUT.json]
@@ -44,13 +45,16 @@ def main(argv):
     for mesh in doc["meshes"]:
         for prim in mesh["primitives"]:
             a = prim["attributes"]
-            for name in ("_ILLUMINANCE_FRONT", "_ILLUMINANCE_BACK"):
+            for name in ("_ILLUMINANCE_FRONT", "_ILLUMINANCE_FRONT_SIGMA"):
                 if name not in a:
                     print("FAIL %s: primitive without %s" % (path, name))
                     return 1
             pos.append(accessor(doc, base, a["POSITION"]))
             front.append(accessor(doc, base, a["_ILLUMINANCE_FRONT"]))
-            back.append(accessor(doc, base, a["_ILLUMINANCE_BACK"]))
+            # The back side is baked only where something can reach it (here
+            # nothing is behind the plane); absent means 0 lux.
+            back.append(accessor(doc, base, a["_ILLUMINANCE_BACK"]) if "_ILLUMINANCE_BACK" in a
+                        else np.zeros_like(front[-1]))
     pos, front, back = np.concatenate(pos), np.concatenate(front), np.concatenate(back)
     # glTF is Y up: the plane is y = 0, the lamp at (0, HEIGHT, 0).
     r2 = pos[:, 0] ** 2 + pos[:, 2] ** 2
