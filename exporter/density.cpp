@@ -39,8 +39,6 @@ double vertex_y_sigma(const Primitive& pr, const Material& m, uint32_t v, int si
   return luminance_y(m.color * (kd * seen + m.ktd * through) * float(1.0 / M_PI));
 }
 
-// Differences up to this many standard errors are taken as the bake's noise.
-constexpr double kNoiseSigmas = 2.0;
 
 struct TriangleNeed {
   double texture = 0.0, detail = 0.0;

@@ -7,6 +7,8 @@
 //    and along every edge the tone curve's bend (display value at the midpoint
 //    against the mean of the ends, delta) is resolved when h <= edge * sqrt(tol/delta);
 //  - a chart whose display value is constant (and untextured) collapses to one texel.
+// Where the map gives its noise (_ILLUMINANCE_*_SIGMA), a step between two
+// vertices counts only beyond kNoiseSigmas standard errors of that step.
 // A generated chart whose need is concentrated in part of it is split so the
 // rest gets a lower density. User bounds clamp it; a chart that does not fit an
 // atlas is split.
@@ -18,6 +20,11 @@
 #include "exporter/scene.h"
 
 namespace lumitex {
+
+// 3: on the Blender spot_room at 64 samples, 2 left 2.3x the texels of the
+// 1024-sample bake, 3 1.8x, 4 1.5x (but the spot rim's density fell to 0.72 of a
+// clean map's); the error against the 1024-sample map was 10.5, 10.3, 10.2 levels.
+constexpr double kNoiseSigmas = 3.0;
 
 struct DensitySettings {
   double min_texels_per_metre = 0.0;     // --texels-per-metre: lower bound for every chart

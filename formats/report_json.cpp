@@ -18,7 +18,7 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
   j["input_primitives"] = r.input_primitives;
   j["input_triangles"] = r.input_triangles;
   j["illumination_noise"] = {{"primitives_with_standard_error", r.primitives_with_noise},
-                             {"detail_beyond_standard_errors", 2.0}};
+                             {"detail_beyond_standard_errors", kNoiseSigmas}};
   j["output_triangles"] = r.output_triangles;
   j["output_vertices"] = r.output_vertices;
   if (r.simplified) {

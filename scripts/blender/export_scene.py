@@ -232,7 +232,7 @@ def store_illuminance(ob, name, halves):
     estimates: their spread is ~0.03 % where the bake's noise is percents.) One
     vertex's estimate has a single degree of freedom, so it is blended with the
     object's median relative error times the value. lumitex's density rule counts
-    no difference within 2 standard errors as detail (docs/USAGE.md). With one
+    no difference within 3 standard errors as detail (docs/USAGE.md). With one
     bake (1 sample) no error is written.
     Corners meeting at one vertex on one plane (the same point and normal) are
     averaged; corners on faces with other normals (a crease) keep their own.
