@@ -94,21 +94,13 @@ void for_each_inner_texel(const Scene& s, const InMemory& m, const std::string& 
         q[k] = glm::dvec2(op.uv[op.indices[3 * t + k]]) * double(S);
         src[k] = pr.indices[3 * st.index + perm[k]];
       }
-      glm::dvec2 lo = glm::min(q[0], glm::min(q[1], q[2])), hi = glm::max(q[0], glm::max(q[1], q[2]));
       double D = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x);
       const glm::dvec3 p0 = pr.positions_m[pr.indices[3 * st.index]], p1 = pr.positions_m[pr.indices[3 * st.index + 1]],
                        p2 = pr.positions_m[pr.indices[3 * st.index + 2]];
       const double texel_area = 0.5 * glm::length(glm::cross(p1 - p0, p2 - p0)) / (0.5 * std::fabs(D));
-      for (int y = int(lo.y); y <= int(hi.y); ++y)
-        for (int x = int(lo.x); x <= int(hi.x); ++x) {
-          glm::dvec2 c(x + 0.5, y + 0.5);
-          double b1 = ((c.x - q[0].x) * (q[2].y - q[0].y) - (c.y - q[0].y) * (q[2].x - q[0].x)) / D;
-          double b2 = ((q[1].x - q[0].x) * (c.y - q[0].y) - (q[1].y - q[0].y) * (c.x - q[0].x)) / D;
-          double b0 = 1 - b1 - b2;
-          if (b0 < 0.02 || b1 < 0.02 || b2 < 0.02) continue;
+      test::for_each_texel_centre(q, 0.02, [&](int x, int y, const double* w) {
           TexelSample ts;
           ts.atlas = op.atlas; ts.x = x; ts.y = y; ts.prim = st.prim; ts.area_m2 = texel_area;
-          double w[3] = {b0, b1, b2};
           ts.world = glm::dvec3(0.0);
           ts.uv0 = glm::vec2(0.0f);
           ts.e_front = ts.e_back = glm::vec3(0.0f);
@@ -119,7 +111,7 @@ void for_each_inner_texel(const Scene& s, const InMemory& m, const std::string& 
             ts.e_back += float(w[k]) * pr.illuminance_back_lux[src[k]];
           }
           f(ts);
-        }
+        });
     }
   }
 }

@@ -43,18 +43,10 @@ TexelCheck shown_texels(const BakedScene& b) {
         q[k] = glm::dvec2(op.uv[op.indices[3 * t + k]]) * S;
         P[k] = op.positions_m[op.indices[3 * t + k]];
       }
-      const double D = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x);
-      if (std::fabs(D) < 1e-9) continue;
-      glm::dvec2 lo = glm::min(q[0], glm::min(q[1], q[2])), hi = glm::max(q[0], glm::max(q[1], q[2]));
       const std::vector<uint32_t>& cand = by_chart[op.chart[t]];
-      for (int y = int(lo.y); y <= int(hi.y); ++y)
-        for (int x = int(lo.x); x <= int(hi.x); ++x) {
-          glm::dvec2 c(x + 0.5, y + 0.5);
-          double b1 = ((c.x - q[0].x) * (q[2].y - q[0].y) - (c.y - q[0].y) * (q[2].x - q[0].x)) / D;
-          double b2 = ((q[1].x - q[0].x) * (c.y - q[0].y) - (q[1].y - q[0].y) * (c.x - q[0].x)) / D;
-          double b0 = 1 - b1 - b2;
-          if (b0 < 0.01 || b1 < 0.01 || b2 < 0.01) continue;
-          const glm::dvec3 X = b0 * P[0] + b1 * P[1] + b2 * P[2];
+      test::for_each_texel_centre(q, 0.01, [&](int x, int y, const double* bc) {
+          const glm::dvec2 c(x + 0.5, y + 0.5);
+          const glm::dvec3 X = bc[0] * P[0] + bc[1] * P[1] + bc[2] * P[2];
           ++r.texels;
           bool found = false;
           for (uint32_t s : cand) {
@@ -74,7 +66,7 @@ TexelCheck shown_texels(const BakedScene& b) {
             break;
           }
           if (!found) ++r.missing;
-        }
+        });
     }
   }
   return r;

@@ -160,4 +160,24 @@ inline Scene one_primitive_scene(const std::vector<glm::dvec3>& pos, const std::
   return s;
 }
 
+// Calls f(x, y, b) for every texel centre (x + 0.5, y + 0.5) of an atlas whose
+// barycentric coordinates b in the triangle q (atlas texels) are all at least
+// `margin`. A triangle with no area in the atlas visits nothing.
+template <class F>
+void for_each_texel_centre(const glm::dvec2 q[3], double margin, F&& f) {
+  const double D = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x);
+  if (std::fabs(D) < 1e-9) return;
+  glm::dvec2 lo = glm::min(q[0], glm::min(q[1], q[2])), hi = glm::max(q[0], glm::max(q[1], q[2]));
+  for (int y = int(lo.y); y <= int(hi.y); ++y)
+    for (int x = int(lo.x); x <= int(hi.x); ++x) {
+      glm::dvec2 c(x + 0.5, y + 0.5);
+      double b[3];
+      b[1] = ((c.x - q[0].x) * (q[2].y - q[0].y) - (c.y - q[0].y) * (q[2].x - q[0].x)) / D;
+      b[2] = ((q[1].x - q[0].x) * (c.y - q[0].y) - (q[1].y - q[0].y) * (c.x - q[0].x)) / D;
+      b[0] = 1 - b[1] - b[2];
+      if (b[0] < margin || b[1] < margin || b[2] < margin) continue;
+      f(x, y, b);
+    }
+}
+
 }  // namespace lumitex::test
