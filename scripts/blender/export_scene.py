@@ -25,6 +25,7 @@ import time
 import bpy
 import bmesh
 import mathutils
+import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import lumitex_blender as lb  # noqa: E402
@@ -231,9 +232,10 @@ def store_illuminance(ob, name, halves):
     standard error. (The corners Cycles bakes at one vertex are no independent
     estimates: their spread is ~0.03 % where the bake's noise is percents.) One
     vertex's estimate has a single degree of freedom, so it is blended with the
-    object's median relative error times the value. lumitex's density rule counts
-    no difference within 3 standard errors as detail (docs/USAGE.md). With one
-    bake (1 sample) no error is written.
+    object's median relative error times the value. The map is then filtered
+    within that noise (filter_within_noise), and lumitex's density rule counts no
+    difference within 3 standard errors as detail (docs/USAGE.md). With one bake
+    (1 sample) no error is written and nothing is filtered.
     Corners meeting at one vertex on one plane (the same point and normal) are
     averaged; corners on faces with other normals (a crease) keep their own.
     (Baked with the faces reversed, the values are stored before the faces are
@@ -268,20 +270,24 @@ def store_illuminance(ob, name, halves):
                     relative.append(sigma[key][c] / m[c])
     relative.sort()
     median_rel = relative[len(relative) // 2] if relative else None
+    keys = list(groups.keys())
+    index = {k: i for i, k in enumerate(keys)}
+    value = np.array([[max(c, 0.0) for c in mean[k]] for k in keys])
+    error = None
+    if len(halves) == 2:
+        own = np.array([sigma[k] for k in keys])
+        error = np.sqrt(0.5 * (own ** 2 + ((median_rel or 0.0) * value) ** 2))
+        value, error = filter_within_noise(me, key_of, index, value, error)
     rgb = [0.0] * (n * 3)
     err = [0.0] * (n * 3)
     worst = 0.0
     for li in range(n):
-        key = key_of[li]
-        m = mean[key]
-        s = sigma.get(key)
+        g = index[key_of[li]]
         for c in range(3):
-            v = max(m[c], 0.0)
-            rgb[li * 3 + c] = v * lb.LUX_PER_DIFFUSE_BAKE
+            rgb[li * 3 + c] = float(value[g, c]) * lb.LUX_PER_DIFFUSE_BAKE
             worst = max(worst, rgb[li * 3 + c])
-            if s is not None:
-                typical = (median_rel or 0.0) * v
-                err[li * 3 + c] = math.sqrt(0.5 * (s[c] ** 2 + typical ** 2)) * lb.LUX_PER_DIFFUSE_BAKE
+            if error is not None:
+                err[li * 3 + c] = float(error[g, c]) * lb.LUX_PER_DIFFUSE_BAKE
     attrs = [(name, rgb)] + ([(name + "_SIGMA", err)] if len(halves) == 2 else [])
     for attr_name, values in attrs:
         if attr_name in me.attributes:
@@ -289,6 +295,41 @@ def store_illuminance(ob, name, halves):
         attr = me.attributes.new(attr_name, 'FLOAT_VECTOR', 'CORNER')
         attr.data.foreach_set("vector", values)
     return worst, median_rel
+
+
+FILTER_SIGMAS = 3.0   # neighbours within this many standard errors of the difference are the same light
+FILTER_PASSES = 2
+
+
+def filter_within_noise(me, key_of, index, value, error):
+    """Filters the map on the surface within its noise, so real edges stay: each
+    vertex (on one plane) averages with its neighbours on the same plane whose
+    values differ by at most FILTER_SIGMAS standard errors of the difference in
+    every channel, FILTER_PASSES times. A difference beyond the noise (a shadow
+    edge, a spot's rim) keeps the two sides apart; where nothing is noisy (a
+    noiseless direct light: standard error 0) nothing changes. The standard error
+    falls with the number of values averaged."""
+    pairs = set()
+    for poly in me.polygons:
+        g = [index[key_of[li]] for li in range(poly.loop_start, poly.loop_start + poly.loop_total)]
+        for a in range(len(g)):
+            for b in range(a + 1, len(g)):
+                if g[a] != g[b]:
+                    pairs.add((min(g[a], g[b]), max(g[a], g[b])))
+    if not pairs:
+        return value, error
+    e = np.array(sorted(pairs))
+    i = np.concatenate([e[:, 0], e[:, 1]])
+    j = np.concatenate([e[:, 1], e[:, 0]])
+    for _ in range(FILTER_PASSES):
+        same = np.all(np.abs(value[i] - value[j]) <= FILTER_SIGMAS * np.sqrt(error[i] ** 2 + error[j] ** 2), axis=1)
+        total = value.copy()
+        count = np.ones(len(value))
+        np.add.at(total, i[same], value[j[same]])
+        np.add.at(count, i[same], 1.0)
+        value = total / count[:, None]
+        error = error / np.sqrt(count)[:, None]
+    return value, error
 
 
 def bake_halves(objects, samples):
