@@ -129,8 +129,8 @@ def backs_to_bake(scene, objects):
     towards its inside: they are needed when a light, camera or emitting vertex
     lies behind the nearest surface point. An open mesh's face may get light on
     its back from anything behind its plane: its backs are needed when a light,
-    camera or vertex of another object lies more than 1 mm behind the plane of one
-    of its faces. Returns ({object name: reason}, [names skipped])."""
+    camera or vertex of any object (its own too) lies more than 1 mm behind the
+    plane of one of its faces. Returns ({object name: reason}, [names skipped])."""
     import numpy as np
     probes = []  # world points that light or see
     for ob in scene.objects:
@@ -153,6 +153,10 @@ def backs_to_bake(scene, objects):
         mats = {slot.material.name for slot in ob.material_slots if slot.material is not None}
         if mats & emitters:
             probes.extend(map(tuple, world_vertices[ob.name][::max(1, len(co) // 200)]))
+    # What could light a back: the probes and every object's vertices (its own
+    # too: a bent open surface can light its own back), at most 2000 an object.
+    points = np.concatenate([np.array(probes).reshape(-1, 3)] +
+                            [v[::max(1, len(v) // 2000)] for v in world_vertices.values()])
     needed, skipped = {}, []
     for ob in objects:
         me = ob.data
@@ -180,12 +184,10 @@ def backs_to_bake(scene, objects):
             nrm = nrm.reshape(-1, 3) @ normal_m.T
             nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-30)
             ctr = ctr.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
-            others = [v[::max(1, len(v) // 2000)] for name, v in world_vertices.items() if name != ob.name]
-            pts = np.concatenate([np.array(probes).reshape(-1, 3)] + others) if (probes or others) else np.zeros((0, 3))
             offset = np.einsum("ij,ij->i", nrm, ctr)
-            for i in range(0, len(pts), 4096):
-                behind = pts[i:i + 4096] @ nrm.T - offset[None, :] < -1e-3
-                if behind.any():
+            # 256 points at a time: the block is 256 x faces doubles.
+            for i in range(0, len(points), 256):
+                if (points[i:i + 256] @ nrm.T - offset[None, :] < -1e-3).any():
                     reason = "open, with something behind a face"
                     break
         if reason:
