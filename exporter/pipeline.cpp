@@ -239,10 +239,6 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   // 7. Output meshes with atlas texture coordinates.
   progress("meshes", 0.0);
   out.primitives = build_output_primitives(scene, surface, charts, out.atlas_sizes, settings.pack.gutter);
-  for (const OutputPrimitive& p : out.primitives) {
-    rep.output_triangles += p.indices.size() / 3;
-    rep.output_vertices += p.positions_m.size();
-  }
   clock.lap("meshes");
 
   // 8. Simplification: the texels are baked, so fewer triangles can show them.
@@ -250,12 +246,11 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
     progress("simplify", 0.0);
     out.simplified = simplify_meshes(out.primitives, charts, out.atlas_sizes, settings.simplify, &rep.simplify);
     out.is_simplified = rep.simplified = true;
-    rep.output_triangles = rep.output_vertices = 0;
-    for (const OutputPrimitive& p : out.simplified) {
-      rep.output_triangles += p.indices.size() / 3;
-      rep.output_vertices += p.positions_m.size();
-    }
     clock.lap("simplify");
+  }
+  for (const OutputPrimitive& p : out.output_meshes()) {
+    rep.output_triangles += p.indices.size() / 3;
+    rep.output_vertices += p.positions_m.size();
   }
   out.charts = std::move(charts);
   return out;

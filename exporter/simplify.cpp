@@ -599,7 +599,7 @@ std::vector<OutputPrimitive> simplify_meshes(const std::vector<OutputPrimitive>&
     for (const glm::dvec3& q : p.positions_m) { lo = glm::min(lo, q); hi = glm::max(hi, q); }
   const double extent = lo.x <= hi.x ? std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-9}) : 1.0;
   const double planar_tol = settings.planar_tolerance_m > 0 ? settings.planar_tolerance_m : extent / 1048576.0;
-  st.tolerance_m = settings.tolerance_m > 0 ? settings.tolerance_m : -1.0;
+  st.tolerance_m = settings.tolerance_m;
   auto t0 = std::chrono::steady_clock::now();
   PlanarSimplifier planar(in, charts, atlas_sizes, planar_tol);
   std::vector<OutputPrimitive> out = planar.run(&st);

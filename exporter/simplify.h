@@ -37,12 +37,12 @@ struct SimplifyStats {
   size_t curved_groups = 0;        // (primitive, chart) groups meshoptimizer simplified
   double planar_deviation_m = 0.0; // largest distance of a removed vertex from its region's plane
   double curved_deviation_m = 0.0; // largest error meshoptimizer reports for a group
-  double tolerance_m = 0.0;        // the curved tolerance used (automatic or given)
+  double tolerance_m = 0.0;        // the curved tolerance given (0: automatic, per chart)
   double seconds_planar = 0.0, seconds_curved = 0.0;
 };
 
 // The simplified copy of `in` (same primitives, same order; fewer triangles and
-// vertices). `chart_of[p][t]` is the chart of triangle t of primitive p.
+// vertices). Each triangle's chart is OutputPrimitive::chart, an index into `charts`.
 std::vector<OutputPrimitive> simplify_meshes(const std::vector<OutputPrimitive>& in, const std::vector<Chart>& charts,
                                              const std::vector<int>& atlas_sizes, const SimplifySettings& settings,
                                              SimplifyStats* stats);

@@ -310,7 +310,10 @@ def filter_within_noise(me, key_of, index, value, error):
     every channel, FILTER_PASSES times. A difference beyond the noise (a shadow
     edge, a spot's rim) keeps the two sides apart; where nothing is noisy (a
     noiseless direct light: standard error 0) nothing changes. The standard error
-    falls with the number of values averaged."""
+    is divided by the square root of the number of values averaged, which holds for
+    the first pass; after it neighbours share values, so the second pass's
+    reduction is optimistic (lumitex then counts somewhat more as detail, the safe
+    direction)."""
     pairs = set()
     for poly in me.polygons:
         g = [index[key_of[li]] for li in range(poly.loop_start, poly.loop_start + poly.loop_total)]
