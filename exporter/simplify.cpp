@@ -1,6 +1,7 @@
 #include "exporter/simplify.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -58,6 +59,9 @@ struct Tri {
   uint32_t region;
   bool alive = true;
 };
+
+// The thinnest triangle a collapse may leave: 2 * area / longest edge^2.
+constexpr double kMinQuality = 1e-3;
 
 class PlanarSimplifier {
 public:
@@ -123,6 +127,9 @@ private:
     welded_of_ = weld_positions(all, &n_welded_);
     position_.resize(n_welded_);
     for (size_t i = 0; i < all.size(); ++i) position_[welded_of_[i]] = all[i];
+    double largest = 0;
+    for (const glm::dvec3& q : position_) largest = std::max({largest, std::fabs(q.x), std::fabs(q.y), std::fabs(q.z)});
+    min_height_ = 64.0 * double(FLT_EPSILON) * largest;
     for (uint32_t p = 0; p < in_.size(); ++p)
       for (size_t t = 0; t + 2 < in_[p].indices.size(); t += 3) {
         Tri tr;
@@ -328,7 +335,9 @@ private:
           longest = std::max(longest, glm::dot(e, e));
         }
         double quality = longest > 0 ? a2 / longest : -1;
-        if (!(quality > 1e-6)) return -1;
+        // Thin triangles are refused: writers store float32 (and Draco a grid
+        // as fine as the thinnest triangle), where a sliver turns degenerate.
+        if (!(quality > kMinQuality) || !(a2 > min_height_ * std::sqrt(longest))) return -1;
         q = std::min(q, quality);
       }
       if (shared != (f.interior ? 2u : 1u)) return -1;
@@ -481,6 +490,7 @@ private:
   const std::vector<Chart>& charts_;
   const std::vector<int>& sizes_;
   const double tol_;
+  double min_height_ = 0;  // 64 float32 steps at the largest coordinate
   std::vector<uint32_t> base_, welded_of_;
   uint32_t n_welded_ = 0;
   std::vector<glm::dvec3> position_;
@@ -527,15 +537,33 @@ void simplify_curved(std::vector<OutputPrimitive>& prims, const std::vector<Char
     double tol = tolerance_m > 0 ? tolerance_m : std::min(max_auto_m, 0.5 / std::max(c.texels_per_metre, 1e-9));
     float scale = meshopt_simplifyScale(pos.data(), back.size(), 3 * sizeof(float));
     if (!(scale > 0)) return;
-    std::vector<uint32_t> dst(idx.size());
-    float err = 0;
-    size_t n = meshopt_simplify(dst.data(), idx.data(), idx.size(), pos.data(), back.size(), 3 * sizeof(float), 0,
-                                float(tol / scale), meshopt_SimplifyLockBorder, &err);
-    if (n >= idx.size()) return;
-    dst.resize(n);
-    for (uint32_t& i : dst) i = back[i];
-    result[g] = std::move(dst);
-    error[g] = double(err) * scale;
+    // meshoptimizer keeps triangles from turning over but may leave some with
+    // no area (three corners on one line), which float32 and Draco then drop,
+    // opening a T-junction: such a result is retried at half the tolerance, and
+    // after three tries the group stays as it was.
+    auto thin = [&](const std::vector<uint32_t>& tri_idx) {
+      for (size_t i = 0; i < tri_idx.size(); i += 3) {
+        const glm::dvec3& a = op.positions_m[back[tri_idx[i]]];
+        const glm::dvec3& b = op.positions_m[back[tri_idx[i + 1]]];
+        const glm::dvec3& c = op.positions_m[back[tri_idx[i + 2]]];
+        double longest = std::max({glm::dot(b - a, b - a), glm::dot(c - b, c - b), glm::dot(a - c, a - c)});
+        if (!(glm::length(glm::cross(b - a, c - a)) > kMinQuality * longest)) return true;
+      }
+      return false;
+    };
+    for (int attempt = 0; attempt < 3; ++attempt, tol *= 0.5) {
+      std::vector<uint32_t> dst(idx.size());
+      float err = 0;
+      size_t n = meshopt_simplify(dst.data(), idx.data(), idx.size(), pos.data(), back.size(), 3 * sizeof(float), 0,
+                                  float(tol / scale), meshopt_SimplifyLockBorder, &err);
+      if (n >= idx.size()) return;
+      dst.resize(n);
+      if (thin(dst)) continue;
+      for (uint32_t& i : dst) i = back[i];
+      result[g] = std::move(dst);
+      error[g] = double(err) * scale;
+      return;
+    }
   });
   for (size_t g = 0; g < groups.size(); ++g)
     if (!result[g].empty()) {

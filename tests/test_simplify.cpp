@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <unordered_map>
 
 #include <nlohmann/json.hpp>
@@ -264,6 +265,39 @@ TEST(Simplify, CurvedChartsWithinTheTolerance) {
     EXPECT_LE(odd_edge_length(b.simplified), odd_edge_length(b.primitives) + 1e-9) << tol << ": chart borders locked";
     if (tol == 0.02) EXPECT_LT(out, in / 2) << "a 2 cm tolerance halves a 1 m sphere at least";
   }
+}
+
+// Smallest 2 * area / longest edge^2 over the written triangles, in float32 as
+// the writers store them (a triangle with no area is dropped by Draco).
+double thinnest(const std::vector<OutputPrimitive>& prims) {
+  double q = 1e300;
+  for (const OutputPrimitive& op : prims)
+    for (size_t t = 0; t < op.indices.size(); t += 3) {
+      glm::dvec3 P[3];
+      for (int k = 0; k < 3; ++k) P[k] = glm::dvec3(glm::vec3(op.positions_m[op.indices[t + k]]));
+      double longest = std::max({glm::dot(P[1] - P[0], P[1] - P[0]), glm::dot(P[2] - P[1], P[2] - P[1]),
+                                 glm::dot(P[0] - P[2], P[0] - P[2])});
+      q = std::min(q, glm::length(glm::cross(P[1] - P[0], P[2] - P[0])) / longest);
+    }
+  return q;
+}
+
+// The box of the Blender spot_room as the adaptive illumination map refines it
+// (edges halved towards the spot's rim and the shadow, both sides baked): its
+// back sides' charts fold over the box's edges and go through meshoptimizer,
+// which left triangles with three corners on one line; Draco dropped them and
+// the export failed. tests/data/refined_box.gltf is that box, cut from the export.
+TEST(Simplify, RefinedBoxKeepsNoThinTriangles) {
+  StatusOr<Scene> s = read_gltf(test::source_path("tests/data/refined_box.gltf"));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  BakedScene b = bake(s.value());
+  EXPECT_GT(b.report.simplify.curved_groups, 0u) << "the case must reach meshoptimizer";
+  EXPECT_LT(triangles(b.simplified), triangles(b.primitives));
+  EXPECT_GE(thinnest(b.primitives), 1e-3) << "the input has no thin triangle";
+  EXPECT_GE(thinnest(b.simplified), 1e-3);
+  const std::string dir = test::temp_dir("refined_box");
+  test::RunResult r = test::run_cli("export " + test::source_path("tests/data/refined_box.gltf") + " -o " + dir + " --quiet");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
 TEST(Simplify, OffKeepsEveryTriangle) {
