@@ -34,13 +34,14 @@ find_program(LUMITEX_BLENDER blender)
 if(LUMITEX_BLENDER)
   add_test(NAME blender_calibration
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/calibration.sh ${CMAKE_BINARY_DIR})
-  foreach(scene spot_room indirect_room)
+  foreach(scene spot_room indirect_room furnished_room)
     add_test(NAME blender_render_${scene}
              COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/render_check.sh ${scene} ${CMAKE_BINARY_DIR})
   endforeach()
   add_test(NAME blender_bake_peer
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/bake_peer_check.sh ${CMAKE_BINARY_DIR})
-  set_tests_properties(blender_calibration blender_render_spot_room blender_render_indirect_room blender_bake_peer
+  set_tests_properties(blender_calibration blender_render_spot_room blender_render_indirect_room
+                       blender_render_furnished_room blender_bake_peer
                        PROPERTIES LABELS blender TIMEOUT 600)
 else()
   add_test(NAME blender_missing COMMAND sh -c "echo 'blender not found: apt-get install blender python3-numpy python3-pil'; exit 1")

@@ -204,3 +204,20 @@ def camera(name, location, target, lens_mm):
 def save(path):
     bpy.ops.wm.save_as_mainfile(filepath=path, check_existing=False, compress=False)
     print("lumitex-examples: wrote %s" % path)
+
+
+def poster_texture(path, size):
+    """A poster: a warm gradient with three discs and a dark frame."""
+    import numpy as np
+    y, x = np.mgrid[0:size, 0:size].astype(np.float32) / size
+    r = 0.85 - 0.35 * y
+    g = 0.55 + 0.25 * x * (1 - y)
+    b = 0.35 + 0.45 * y
+    for cx, cy, rad, col in ((0.3, 0.35, 0.16, (0.15, 0.3, 0.7)), (0.65, 0.55, 0.2, (0.9, 0.8, 0.2)),
+                             (0.45, 0.78, 0.1, (0.8, 0.2, 0.15))):
+        disc = ((x - cx) ** 2 + (y - cy) ** 2) < rad * rad
+        r, g, b = np.where(disc, col[0], r), np.where(disc, col[1], g), np.where(disc, col[2], b)
+    frame = (np.minimum(np.minimum(x, 1 - x), np.minimum(y, 1 - y)) < 0.04)
+    rgb = [np.where(frame, 0.08, c) for c in (r, g, b)]
+    rgba = np.stack(rgb + [np.ones_like(r)], axis=-1)
+    return _save_image(path, size, rgba)

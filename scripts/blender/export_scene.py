@@ -28,18 +28,23 @@ import mathutils
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import imap  # noqa: E402
 import lumitex_blender as lb  # noqa: E402
 
 USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
-         "[--samples N] [--max-edge METRES] [--bounces N] [--threads N]")
+         "[--samples N] [--max-edge METRES] [--min-edge METRES] [--tolerance LEVELS] "
+         "[--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N]")
 
 
 def parse(args):
-    opts = {"out": None, "samples": 128, "max_edge": 0.1, "bounces": 4, "threads": 0}
+    opts = {"out": None, "samples": 128, "max_edge": 0.5, "min_edge": 0.05, "tolerance": 2.0,
+            "max_points": 200000, "max_passes": 12, "noise_target": 1.0, "bounces": 4, "threads": 0}
+    lengths = ("max_edge", "min_edge", "tolerance", "noise_target")
     i = 0
     while i < len(args):
         a = args[i]
-        if a in ("--samples", "--max-edge", "--bounces", "--threads"):
+        if a in ("--samples", "--max-edge", "--min-edge", "--tolerance", "--max-points", "--max-passes",
+                 "--noise-target", "--bounces", "--threads"):
             if i + 1 >= len(args):
                 lb.fail("%s needs a value\n%s" % (a, USAGE), 2)
             try:
@@ -47,12 +52,13 @@ def parse(args):
             except ValueError:
                 lb.fail("%s takes a number, not '%s'" % (a, args[i + 1]), 2)
             key = a[2:].replace("-", "_")
-            if key == "max_edge":
-                if not (v > 0 and math.isfinite(v)):
-                    lb.fail("--max-edge takes a positive length in metres", 2)
+            if key in lengths:
+                if not (v > 0 or (key == "noise_target" and v == 0)) or not math.isfinite(v):
+                    lb.fail("%s takes a positive %s" % (a, "number of display levels" if key == "tolerance"
+                                                        else "length in metres"), 2)
                 opts[key] = v
             else:
-                if v != int(v) or v < (0 if key in ("bounces", "threads") else 1):
+                if v != int(v) or v < (0 if key in ("bounces", "threads", "max_passes") else 1):
                     lb.fail("%s takes a whole number%s" % (a, "" if key != "samples" else " >= 1"), 2)
                 opts[key] = int(v)
             i += 2
@@ -65,6 +71,8 @@ def parse(args):
             i += 1
     if opts["out"] is None:
         lb.fail("no output file\n" + USAGE, 2)
+    if opts["min_edge"] > opts["max_edge"]:
+        lb.fail("--min-edge (%g m) is longer than --max-edge (%g m)" % (opts["min_edge"], opts["max_edge"]), 2)
     if not opts["out"].endswith(".gltf"):
         lb.fail("the output must be a .gltf file (written with its .bin and images beside it)", 2)
     return opts
@@ -87,38 +95,6 @@ def make_real_mesh(ob, depsgraph):
     ob.modifiers.clear()
     ob.data = mesh
     return mesh
-
-
-def refine(mesh, matrix, max_edge):
-    """Splits every edge longer than max_edge (in world space) and triangulates;
-    returns the number of triangles."""
-    bm = bmesh.new()
-    bm.from_mesh(mesh)
-    bmesh.ops.triangulate(bm, faces=bm.faces[:])
-    for _ in range(64):
-        long_edges = [e for e in bm.edges
-                      if ((matrix @ e.verts[0].co) - (matrix @ e.verts[1].co)).length > max_edge]
-        if not long_edges:
-            break
-        bmesh.ops.subdivide_edges(bm, edges=long_edges, cuts=1, use_grid_fill=True)
-        bmesh.ops.triangulate(bm, faces=bm.faces[:])
-    for f in bm.faces:
-        f.smooth = False  # illuminance belongs to the flat face a corner is on
-    bm.to_mesh(mesh)
-    n = len(bm.faces)
-    bm.free()
-    mesh.update()
-    return n
-
-
-def flip_all(meshes):
-    for me in meshes:
-        bm = bmesh.new()
-        bm.from_mesh(me)
-        bmesh.ops.reverse_faces(bm, faces=bm.faces[:])
-        bm.to_mesh(me)
-        bm.free()
-        me.update()
 
 
 def backs_to_bake(scene, objects):
@@ -197,106 +173,39 @@ def backs_to_bake(scene, objects):
     return needed, skipped
 
 
-def bake_side(objects, name):
-    """Bakes diffuse DIRECT + INDIRECT (no COLOR) for all objects into a corner
-    colour attribute called `name`; returns {object name: flat list of RGB}."""
-    for ob in objects:
-        me = ob.data
-        if name in me.color_attributes:
-            me.color_attributes.remove(me.color_attributes[name])
-        ca = me.color_attributes.new(name, 'FLOAT_COLOR', 'CORNER')
-        me.color_attributes.active_color = ca
-    bpy.ops.object.select_all(action='DESELECT')
-    for ob in objects:
-        ob.select_set(True)
-    bpy.context.view_layer.objects.active = objects[0]
-    result = bpy.ops.object.bake(type='DIFFUSE', pass_filter={'DIRECT', 'INDIRECT'}, target='VERTEX_COLORS',
-                                 use_clear=True)
-    if 'FINISHED' not in result:
-        lb.fail("Cycles bake did not finish (%s)" % result)
-    out = {}
-    for ob in objects:
-        me = ob.data
-        ca = me.color_attributes[name]
-        rgba = [0.0] * (len(me.loops) * 4)
-        ca.data.foreach_get("color", rgba)
-        out[ob.name] = rgba
-        me.color_attributes.remove(ca)
-    return out
+def store_map(ob, name, key_of, got):
+    """Stores one side's baked values as a FLOAT_VECTOR corner attribute in lux,
+    and their Monte-Carlo standard error as `name`_SIGMA.
 
-
-def store_illuminance(ob, name, halves):
-    """Stores baked values as a FLOAT_VECTOR corner attribute in lux, and their
-    Monte-Carlo standard error as `name`_SIGMA.
-
-    `halves` are two bakes of half the samples each with different seeds (the
-    cost of one bake): their mean is the value, and |a - b| / 2 estimates its
-    standard error. (The corners Cycles bakes at one vertex are no independent
-    estimates: their spread is ~0.03 % where the bake's noise is percents.) One
-    vertex's estimate has a single degree of freedom, so it is blended with the
-    object's median relative error times the value. The map is then filtered
-    within that noise (filter_within_noise), and lumitex's density rule counts no
-    difference within 3 standard errors as detail (docs/USAGE.md). With one bake
-    (1 sample) no error is written and nothing is filtered.
-    Corners meeting at one vertex on one plane (the same point and normal) are
-    averaged; corners on faces with other normals (a crease) keep their own.
-    (Baked with the faces reversed, the values are stored before the faces are
-    reversed back: bmesh keeps corner data with its vertex when it reverses.)
-    Returns (largest value, median relative standard error or None)."""
+    `key_of` gives each corner's group (position, face normal: corners meeting at
+    one vertex on one plane share a value; a crease keeps one per face) and `got`
+    each group's (value, standard error) from the probes (imap.py: the three
+    corners of a probe are independent estimates). One probe's error has two
+    degrees of freedom, so it is blended with the object's median relative error
+    times the value. The map is then filtered within that noise
+    (filter_within_noise), and lumitex's density rule counts no difference within
+    3 standard errors as detail (docs/USAGE.md). Returns (largest value, median
+    relative standard error or None)."""
     me = ob.data
     n = len(me.loops)
-    for rgba in halves:
-        for v in rgba:
-            if not math.isfinite(v):
-                lb.fail("object %s: Cycles baked a non-finite value" % ob.name)
-    groups = {}
-    key_of = [None] * n
-    for poly in me.polygons:
-        nx, ny, nz = poly.normal
-        nkey = (round(nx * 1e4), round(ny * 1e4), round(nz * 1e4))
-        for li in range(poly.loop_start, poly.loop_start + poly.loop_total):
-            key = (me.loops[li].vertex_index, nkey)
-            key_of[li] = key
-            groups.setdefault(key, []).append(li)
-    mean, sigma = {}, {}
-    relative = []
-    for key, loops in groups.items():
-        k = len(loops)
-        per_half = [[sum(h[li * 4 + c] for li in loops) / k for c in range(3)] for h in halves]
-        m = [sum(ph[c] for ph in per_half) / len(per_half) for c in range(3)]
-        mean[key] = m
-        if len(halves) == 2:
-            sigma[key] = [0.5 * abs(per_half[0][c] - per_half[1][c]) for c in range(3)]
-            for c in range(3):
-                if m[c] > 0:
-                    relative.append(sigma[key][c] / m[c])
-    relative.sort()
-    median_rel = relative[len(relative) // 2] if relative else None
-    keys = list(groups.keys())
+    keys = list(dict.fromkeys(key_of))
     index = {k: i for i, k in enumerate(keys)}
-    value = np.array([[max(c, 0.0) for c in mean[k]] for k in keys])
-    error = None
-    if len(halves) == 2:
-        own = np.array([sigma[k] for k in keys])
-        error = np.sqrt(0.5 * (own ** 2 + ((median_rel or 0.0) * value) ** 2))
-        value, error = filter_within_noise(me, key_of, index, value, error)
-    rgb = [0.0] * (n * 3)
-    err = [0.0] * (n * 3)
-    worst = 0.0
-    for li in range(n):
-        g = index[key_of[li]]
-        for c in range(3):
-            rgb[li * 3 + c] = float(value[g, c]) * lb.LUX_PER_DIFFUSE_BAKE
-            worst = max(worst, rgb[li * 3 + c])
-            if error is not None:
-                err[li * 3 + c] = float(error[g, c]) * lb.LUX_PER_DIFFUSE_BAKE
-    attrs = [(name, rgb)] + ([(name + "_SIGMA", err)] if len(halves) == 2 else [])
-    for attr_name, values in attrs:
+    value = np.array([got[k][0] for k in keys], dtype=np.float64).reshape(-1, 3)
+    own = np.array([got[k][1] for k in keys], dtype=np.float64).reshape(-1, 3)
+    positive = value > 0
+    median_rel = float(np.median(own[positive] / value[positive])) if positive.any() else None
+    error = np.sqrt(0.5 * (own ** 2 + ((median_rel or 0.0) * value) ** 2))
+    value, error = filter_within_noise(me, key_of, index, value, error)
+    g = np.array([index[k] for k in key_of], dtype=np.int64)
+    rgb = value[g].ravel()
+    err = error[g].ravel()
+    for attr_name, values in ((name, rgb), (name + "_SIGMA", err)):
         if attr_name in me.attributes:
             me.attributes.remove(me.attributes[attr_name])
         attr = me.attributes.new(attr_name, 'FLOAT_VECTOR', 'CORNER')
-        attr.data.foreach_set("vector", values)
-    return worst, median_rel
+        attr.data.foreach_set("vector", values.astype(np.float32))
+    assert len(rgb) == 3 * n
+    return float(rgb.max()) if len(rgb) else 0.0, median_rel
 
 
 FILTER_SIGMAS = 3.0   # neighbours within this many standard errors of the difference are the same light
@@ -337,34 +246,41 @@ def filter_within_noise(me, key_of, index, value, error):
     return value, error
 
 
-def bake_halves(objects, samples):
-    """Two bakes of half the samples with seeds 1 and 2 (one bake if samples is 1)."""
-    scene = bpy.context.scene
-    if samples < 2:
-        return [bake_side(objects, "lumitex_bake")]
-    halves = []
-    for seed in (1, 2):
-        scene.cycles.samples = samples // 2
-        scene.cycles.seed = seed
-        halves.append(bake_side(objects, "lumitex_bake"))
-    scene.cycles.samples = samples
-    scene.cycles.seed = 1
-    return halves
-
-
-def back_lit_materials(objects, back):
+def back_lit_materials(ob, key_of, got):
     """Names of the materials some of whose faces got light on their back side."""
     lit = set()
-    for ob in objects:
-        me = ob.data
-        values = back[ob.name]
-        for poly in me.polygons:
-            s, k = poly.loop_start, poly.loop_total
-            if any(values[(s + j) * 4 + c] > 0.0 for j in range(k) for c in range(3)):
-                if poly.material_index < len(ob.material_slots):
-                    m = ob.material_slots[poly.material_index].material
-                    lit.add(m.name if m is not None else "")
+    me = ob.data
+    for poly in me.polygons:
+        if any(max(got[key_of[li]][0]) > 0.0 for li in range(poly.loop_start, poly.loop_start + poly.loop_total)):
+            if poly.material_index < len(ob.material_slots):
+                m = ob.material_slots[poly.material_index].material
+                lit.add(m.name if m is not None else "")
     return lit
+
+
+def lit_by_anything(scene, objects):
+    """Whether a light with power, an emitting material on one of the objects or a
+    world that is not black could light the scene."""
+    for ob in scene.objects:
+        if ob.type == 'LIGHT' and not ob.hide_render and ob.data.energy > 0:
+            return True
+    for ob in objects:
+        for slot in ob.material_slots:
+            node = principled(slot.material)
+            if node is not None and node.inputs["Emission Strength"].default_value > 0 and \
+                    (node.inputs["Emission"].is_linked or max(node.inputs["Emission"].default_value[:3]) > 0):
+                return True
+    world = scene.world
+    if world is None:
+        return False
+    if not world.use_nodes:
+        return max(world.color) > 0
+    for node in world.node_tree.nodes:
+        if node.type == 'BACKGROUND':
+            strength, color = node.inputs["Strength"], node.inputs["Color"]
+            if strength.is_linked or color.is_linked or (strength.default_value > 0 and max(color.default_value[:3]) > 0):
+                return True
+    return False
 
 
 def principled(material):
@@ -430,7 +346,8 @@ def complete_gltf(path, opts, blend_path, warnings, lit_back):
     asset.setdefault("extras", {})["lumitex"] = {
         "source": os.path.basename(blend_path),
         "illuminance": "Cycles DIFFUSE bake (DIRECT+INDIRECT, no COLOR), lux = 683*pi*value",
-        "samples": opts["samples"], "max_edge_m": opts["max_edge"], "diffuse_bounces": opts["bounces"],
+        "samples": opts["samples"], "max_edge_m": opts["max_edge"], "min_edge_m": opts["min_edge"],
+        "tolerance_levels": opts["tolerance"], "diffuse_bounces": opts["bounces"], "map": opts["map"],
         "nits_per_blender_radiance": lb.NITS_PER_RADIANCE, "warnings": warnings,
     }
     tmp = path + ".tmp"
@@ -464,6 +381,10 @@ def main():
             elif node is not None and node.inputs["Metallic"].default_value >= 1.0:
                 warnings.append("material %s is fully metallic: Cycles bakes no diffuse light on it" % m.name)
 
+    if not lit_by_anything(scene, objects):
+        lb.fail("nothing lights %s: no light with power, no emitting material on a renderable mesh and a black "
+                "world; Cycles would bake 0 lux everywhere" % blend_path)
+
     lb.setup_cycles(scene, opts["samples"], opts["threads"])
     scene.cycles.max_bounces = max(opts["bounces"], 1) + 2
     scene.cycles.diffuse_bounces = opts["bounces"]
@@ -472,49 +393,46 @@ def main():
 
     t0 = time.time()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    meshes = []
-    total = 0
     for ob in objects:
-        me = make_real_mesh(ob, depsgraph)
-        meshes.append(me)
-    for ob in objects:
-        n = refine(ob.data, ob.matrix_world, opts["max_edge"])
-        total += n
-        lb.log("refined %s: %d triangles (max edge %.3g m)" % (ob.name, n, opts["max_edge"]))
-    lb.log("%d objects, %d triangles, refined in %.1f s" % (len(objects), total, time.time() - t0))
-
-    # The bake sees the materials as lumitex models them (Lambertian + emission);
-    # the original wiring is back before the glTF exporter reads them.
-    t1 = time.time()
-    rewired, restore_materials = lb.make_materials_lambertian()
-    lb.log("%d materials baked as Lambertian diffuse + emission" % rewired)
-    lb.log("baking the front sides (%d samples)..." % opts["samples"])
-    front = bake_halves(objects, opts["samples"])
-    worst_front = {ob.name: store_illuminance(ob, "ILLUMINANCE_FRONT", [h[ob.name] for h in front]) for ob in objects}
-    lb.log("front sides baked in %.1f s" % (time.time() - t1))
-    t2 = time.time()
+        make_real_mesh(ob, depsgraph)
     needed, skipped = backs_to_bake(scene, objects)
     if skipped:
         lb.log("back sides not baked (no light, emitter or camera can reach them): %s" % ", ".join(sorted(skipped)))
-    back_objects = [ob for ob in objects if ob.name in needed]
-    back_meshes = [me for ob, me in zip(objects, meshes) if ob.name in needed]
-    worst_back, lit_back = {}, set()
-    if back_objects:
-        lb.log("baking the back sides of %s..." % ", ".join("%s (%s)" % (ob.name, needed[ob.name]) for ob in back_objects))
-        flip_all(back_meshes)
-        back = bake_halves(back_objects, opts["samples"])
-        worst_back = {ob.name: store_illuminance(ob, "ILLUMINANCE_BACK", [h[ob.name] for h in back]) for ob in back_objects}
-        lit_back = set().union(*(back_lit_materials(back_objects, h) for h in back))
-        flip_all(back_meshes)
-    for ob in objects:
-        worst_back.setdefault(ob.name, (0.0, None))
-    lb.log("back sides baked in %.1f s" % (time.time() - t2))
-    restore_materials()
-    for ob in objects:
+    for name in sorted(needed):
+        lb.log("back sides of %s baked: %s" % (name, needed[name]))
+
+    # The bake sees the materials as lumitex models them (Lambertian + emission);
+    # the original wiring is back before the glTF exporter reads them.
+    rewired, restore_materials = lb.make_materials_lambertian()
+    lb.log("%d materials baked as Lambertian diffuse + emission; %d samples a point, tolerance %.3g levels, "
+           "edges %.3g-%.3g m" % (rewired, opts["samples"], opts["tolerance"], opts["min_edge"], opts["max_edge"]))
+    try:
+        maps, stats = imap.build(objects, set(needed), opts)
+    finally:
+        restore_materials()
+    total = 0
+    lit_back = set()
+    stored = {}
+    for om in maps:
+        ob = om.ob
+        triangles = len(om.bm.faces)
+        total += triangles
+        key_of, per_side = imap.finish(om)
+        front = store_map(ob, "ILLUMINANCE_FRONT", key_of, per_side[1])
+        back = (0.0, None)
+        if -1 in per_side:
+            back = store_map(ob, "ILLUMINANCE_BACK", key_of, per_side[-1])
+            lit_back |= back_lit_materials(ob, key_of, per_side[-1])
+        stored[ob.name] = (triangles, front, back)
+    for name, (triangles, front, back) in stored.items():
         pct = lambda r: "n/a" if r is None else "%.2f %%" % (100 * r)
-        lb.log("%s: max %.4g lux front, %.4g lux back; median standard error %s front, %s back"
-               % (ob.name, worst_front[ob.name][0], worst_back[ob.name][0], pct(worst_front[ob.name][1]),
-                  pct(worst_back[ob.name][1])))
+        st = stats["objects"][name]
+        lb.log("%s: %d triangles, %d points baked; max %.4g lux front, %.4g lux back; median standard error "
+               "%s front, %s back" % (name, triangles, st["points_baked"], front[0], back[0], pct(front[1]),
+                                      pct(back[1])))
+    lb.log("illumination map: %d triangles, %d points baked in %d passes, %.1f s"
+           % (total, stats["points_baked"], len(stats["passes"]), stats["seconds"]))
+    opts["map"] = stats
 
     bpy.ops.object.select_all(action='DESELECT')
     result = bpy.ops.export_scene.gltf(

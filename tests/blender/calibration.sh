@@ -17,3 +17,14 @@ blender -b "$work/calibration.blend" -P "$repo/scripts/blender/export_scene.py" 
 /usr/bin/python3 "$here/check_calibration.py" "$work/calibration.gltf" --json "$work/calibration.json"
 "$build/lumitex" export "$work/calibration.gltf" -o "$work/out" --quiet
 test -s "$work/out/calibration.glb"
+# Bad input: the same scene without its lamp has nothing to light it, which must
+# be a clear error (exit 1, a message), not a map of zeros.
+set +e
+blender -b "$work/calibration.blend" --python-expr "import bpy; bpy.data.objects.remove(bpy.data.objects['lamp'])" \
+  -P "$repo/scripts/blender/export_scene.py" -- "$work/unlit.gltf" --samples 4 > "$work/unlit.log" 2>&1
+rc=$?
+set -e
+grep -q "lumitex-blender: error: nothing lights" "$work/unlit.log" || { echo "FAIL: no 'nothing lights' error for an unlit scene (exit $rc)"; tail -5 "$work/unlit.log"; exit 1; }
+[ "$rc" -eq 1 ] || { echo "FAIL: an unlit scene exited $rc, not 1"; exit 1; }
+[ ! -e "$work/unlit.gltf" ] || { echo "FAIL: an unlit scene left $work/unlit.gltf"; exit 1; }
+echo "unlit scene refused: $(grep -o 'nothing lights.*' "$work/unlit.log" | head -1)"

@@ -12,7 +12,8 @@ Regions, on the tone-mapped reference (8-bit sRGB, the export's own mapping):
          refines to --max-edge, so the rim is judged by the whole-image figure)
   image  every pixel, both images averaged over 5 x 5 pixels first (the
          reference's path-tracing noise would otherwise dominate; the raw
-         figure is reported too)
+         figure is reported too, and the one over 11 x 11 pixels, where a
+         64-sample reference's own noise has averaged out)
 Figures, per output, in 8-bit display levels: mean absolute error per channel
 against the reference, and the mean luma (Rec. 709 weights on the encoded values).
 
@@ -99,11 +100,13 @@ def main(argv):
     for n, img in outs.items():
         err = np.abs(img - ref).mean(axis=2)
         err_box = np.abs(box_filter(img) - box_filter(ref)).mean(axis=2)
+        err_box11 = np.abs(box_filter(img, 5) - box_filter(ref, 5)).mean(axis=2)
         figures[n] = {
             "spot_mean_abs_error": float(err[spot].mean()) if spot.any() else 0.0,
             "spot_p95_abs_error": float(np.percentile(err[spot], 95)) if spot.any() else 0.0,
             "image_mean_abs_error_raw": float(err.mean()),
             "image_mean_abs_error": float(err_box.mean()),
+            "image_mean_abs_error_11x11": float(err_box11.mean()),
             "spot_luma": float(luma(img)[spot].mean()) if spot.any() else 0.0,
             "image_luma": float(luma(img).mean()),
         }
@@ -130,9 +133,9 @@ def main(argv):
           (spot.sum(), 100 * spot_share, figures["reference"]["spot_luma"]))
     for n in ("vrml", "gltf", "baseline"):
         f = figures[n]
-        print("%-8s spot error %6.2f (p95 %6.2f), image error %6.2f (raw %6.2f), spot luma %6.1f" %
+        print("%-8s spot error %6.2f (p95 %6.2f), image error %6.2f (raw %6.2f, 11x11 %5.2f), spot luma %6.1f" %
               (n, f["spot_mean_abs_error"], f["spot_p95_abs_error"], f["image_mean_abs_error"],
-               f["image_mean_abs_error_raw"], f["spot_luma"]))
+               f["image_mean_abs_error_raw"], f["image_mean_abs_error_11x11"], f["spot_luma"]))
     if out_json:
         with open(out_json, "w") as fh:
             json.dump(figures, fh, indent=1)

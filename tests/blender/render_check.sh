@@ -13,21 +13,20 @@ here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 build=$(cd "$2" && pwd)
 work="$build/blender/$scene"
-# Settings for CI (a few minutes in all): 64 bake samples, 64 reference samples.
+# Settings for CI (a few minutes in all): 64 bake samples, 64 reference samples;
+# the illumination map at export_scene.py's defaults (LUMITEX_EXPORT_ARGS adds options).
 samples=${LUMITEX_BLENDER_SAMPLES:-64}
-case "$scene" in
-  indirect_room) max_edge=0.15 ;;
-  *) max_edge=0.1 ;;
-esac
+export_args=${LUMITEX_EXPORT_ARGS:-}
 rm -rf "$work"
 mkdir -p "$work"
 step() { echo "== $1"; }
 step "building $scene.blend"
 blender -b --factory-startup -P "$repo/examples/blender/$scene.py" -- "$work/$scene.blend" > "$work/make.log" 2>&1 \
   || { cat "$work/make.log"; exit 1; }
-step "exporting with Cycles-baked illuminance ($samples samples, max edge $max_edge m)"
+step "exporting with Cycles-baked illuminance ($samples samples $export_args)"
+# shellcheck disable=SC2086
 blender -b "$work/$scene.blend" -P "$repo/scripts/blender/export_scene.py" -- "$work/$scene.gltf" \
-  --samples "$samples" --max-edge "$max_edge" > "$work/export.log" 2>&1 || { tail -40 "$work/export.log"; exit 1; }
+  --samples "$samples" $export_args > "$work/export.log" 2>&1 || { tail -40 "$work/export.log"; exit 1; }
 grep "lumitex-blender: wrote" "$work/export.log"
 step "lumitex export"
 "$build/lumitex" export "$work/$scene.gltf" -o "$work/out" --gzip --baseline vertex-color --quiet

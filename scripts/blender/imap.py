@@ -1,0 +1,553 @@
+"""The adaptive illumination map: Cycles bakes illuminance at probe points, and
+the meshes are refined only where the light changes beyond a tolerance and
+beyond the measured noise.
+
+Probes. A probe is a tiny triangle (PROBE_SIZE) floating PROBE_OFFSET above a
+surface point, inside the surface's triangle there, facing the way the surface
+does (or the other way, for a back side). All the probes of one pass are one mesh, baked with one call of
+Cycles' DIFFUSE bake (DIRECT + INDIRECT, no COLOR) into a corner colour
+attribute. The probe object is visible to camera rays only (a bake needs one
+ray type on), so it neither shadows nor reflects: the scene is lit as it is.
+
+Why probes and not the objects' own corners. Blender seeds a vertex-colour
+bake by vertex index, so the corners at one vertex get the same random numbers
+(measured: they agree to 0.03 % where two seeds differ by 11-17 %): baking a
+mesh pays for every corner (about 6 per vertex) and learns one value. The three
+corners of a probe are three vertices, hence three independent estimates of the
+same point: a probe costs samples/3 per corner for the value of `samples`, and
+their spread gives the value's standard error (two degrees of freedom) at no
+extra cost. One call per pass also replaces Blender's call per object (each
+one syncs the scene again).
+
+Refinement. Each object starts from its own mesh, triangulated, with no edge
+longer than max_edge. Every pass bakes the values still missing (vertices, per
+face normal and side), the midpoints of the candidate edges and the centroids
+of the candidate triangles, then compares each midpoint (centroid) with the
+value interpolated from the edge's ends (the triangle's corners) through the
+tone curve the export will use (centroids in the first pass only: a feature can
+hide inside a coarse triangle, but once the mesh around it is refined the new
+edges find it) (Reinhard on the scene's log-average, 8-bit
+sRGB levels). An edge is split when the two differ by more than `tolerance`
+levels and by more than NOISE_SIGMAS standard errors, and its halves are at
+least min_edge long; a triangle whose centroid disagrees has its edges split.
+The split edges' midpoints become vertices with the values already baked;
+the new edges and triangles are the next pass's candidates. It stops when
+nothing disagrees, at max_passes, or when the next pass would take the probes
+past max_points (then only the missing vertex values are baked).
+"""
+import math
+import time
+
+import bpy
+import bmesh
+import numpy as np
+
+import lumitex_blender as lb
+
+PROBE_OFFSET = 2e-5     # metres above the surface (at least 100 float32 steps of the coordinates)
+PROBE_SIZE = 2e-5       # metres: the probe triangle's legs
+NOISE_SIGMAS = 3.0      # a difference within this many standard errors is noise
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+
+
+class Probes:
+    """Points to bake in one pass: world position, world normal, and what each is for."""
+
+    def __init__(self):
+        self.points, self.normals, self.faces, self.keys = [], [], [], []
+        self.index = {}
+
+    def add(self, key, point, normal, face):
+        """`face`: the world corners of the triangle the point is on (the probe
+        stays inside it)."""
+        if key in self.index:
+            return
+        self.index[key] = len(self.keys)
+        self.keys.append(key)
+        self.points.append(point)
+        self.normals.append(normal)
+        self.faces.append(face)
+
+    def __len__(self):
+        return len(self.keys)
+
+
+def bake_probes(points, normals, faces, samples, seed, material):
+    """Bakes the illuminance (lux) at each point, on the side its normal faces.
+    The probe's corners lie inside the point's triangle (each PROBE_SIZE from the
+    point towards the middle of the triangle's corner and centre): a probe at a
+    vertex or on an edge would otherwise reach past the neighbouring face's
+    plane (at a box's edge, into the box, or out of it) and rays starting on that
+    plane can slip through it. Returns (value[n, 3], standard error[n, 3])."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    nrm = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-30)
+    tri = np.asarray(faces, dtype=np.float64).reshape(-1, 3, 3)
+    n = len(p)
+    scale = np.maximum(1.0, np.abs(p).max(axis=1, keepdims=True) / 10.0)
+    target = 0.5 * tri + 0.5 * tri.mean(axis=1, keepdims=True)        # (n, 3, 3)
+    d = target - p[:, None, :]
+    length = np.maximum(np.linalg.norm(d, axis=2, keepdims=True), 1e-30)
+    t = np.minimum(1.0, PROBE_SIZE * scale[:, :, None] / length)
+    corners = p[:, None, :] + t * d + PROBE_OFFSET * scale[:, :, None] * nrm[:, None, :]
+    facing = np.einsum("ij,ij->i", np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), nrm)
+    flip = facing < 0           # the probe triangle must face along n
+    corners[flip] = corners[flip][:, [0, 2, 1]]
+    verts = corners.reshape(-1, 3)
+
+    me = bpy.data.meshes.new("lumitex_probes")
+    me.vertices.add(3 * n)
+    me.vertices.foreach_set("co", verts.astype(np.float32).ravel())
+    me.loops.add(3 * n)
+    me.loops.foreach_set("vertex_index", np.arange(3 * n, dtype=np.int32))
+    me.polygons.add(n)
+    me.polygons.foreach_set("loop_start", np.arange(0, 3 * n, 3, dtype=np.int32))
+    me.polygons.foreach_set("loop_total", np.full(n, 3, dtype=np.int32))
+    me.update()
+    me.materials.append(material)
+    ob = bpy.data.objects.new("lumitex_probes", me)
+    bpy.context.scene.collection.objects.link(ob)
+    # Visible to camera rays only: a bake needs one ray type, and no bake ray
+    # is a camera ray, so the probes neither shadow nor reflect anything.
+    for attr in ("visible_diffuse", "visible_glossy", "visible_transmission", "visible_volume_scatter",
+                 "visible_shadow"):
+        setattr(ob, attr, False)
+    ca = me.color_attributes.new("lumitex_bake", 'FLOAT_COLOR', 'CORNER')
+    me.color_attributes.active_color = ca
+    scene = bpy.context.scene
+    old_samples, old_seed = scene.cycles.samples, scene.cycles.seed
+    scene.cycles.samples = max(1, int(math.ceil(samples / 3.0)))
+    scene.cycles.seed = seed
+    try:
+        bpy.ops.object.select_all(action='DESELECT')
+        ob.select_set(True)
+        bpy.context.view_layer.objects.active = ob
+        result = bpy.ops.object.bake(type='DIFFUSE', pass_filter={'DIRECT', 'INDIRECT'},
+                                     target='VERTEX_COLORS', use_clear=True)
+        if 'FINISHED' not in result:
+            lb.fail("Cycles bake did not finish (%s)" % result)
+        rgba = np.empty(3 * n * 4, dtype=np.float32)
+        ca.data.foreach_get("color", rgba)
+    finally:
+        scene.cycles.samples, scene.cycles.seed = old_samples, old_seed
+        bpy.data.objects.remove(ob)
+        bpy.data.meshes.remove(me)
+    corners = rgba.reshape(n, 3, 4)[:, :, :3].astype(np.float64) * lb.LUX_PER_DIFFUSE_BAKE
+    if not np.isfinite(corners).all():
+        lb.fail("Cycles baked a non-finite value")
+    value = np.maximum(corners.mean(axis=1), 0.0)
+    sigma = corners.std(axis=1, ddof=1) / math.sqrt(3.0)
+    return value, sigma
+
+
+class ToneCurve:
+    """Display levels (0-255, sRGB) of a luminance, by lumitex's default tone
+    mapping (Reinhard et al. 2002, key 0.18 on the log-average, white at the
+    maximum), from the luminances the map has so far."""
+
+    def __init__(self, nits, weights):
+        nits = np.asarray(nits, dtype=np.float64)
+        weights = np.asarray(weights, dtype=np.float64)
+        if len(nits) == 0 or weights.sum() <= 0:
+            nits, weights = np.array([1.0]), np.array([1.0])
+        self.log_average = max(math.exp(np.sum(weights * np.log(1e-4 + nits)) / weights.sum()), 1e-9)
+        self.scale = 0.18 / self.log_average
+        self.white = max(nits.max(), 1e-9) * self.scale
+
+    def levels(self, nits):
+        ls = self.scale * np.asarray(nits, dtype=np.float64)
+        ld = np.minimum(ls * (1.0 + ls / (self.white * self.white)) / (1.0 + ls), 1.0)
+        srgb = np.where(ld <= 0.0031308, 12.92 * ld, 1.055 * np.power(np.maximum(ld, 0.0), 1 / 2.4) - 0.055)
+        return 255.0 * srgb
+
+
+def vkey(v):
+    """A vertex's position, exactly (bmesh's midpoint of a split edge is computed
+    the same way as midpoint_key, in float32, so the two keys are equal)."""
+    return (v.co.x, v.co.y, v.co.z)
+
+
+def midpoint_key(e):
+    a = np.array(e.verts[0].co, dtype=np.float32)
+    b = np.array(e.verts[1].co, dtype=np.float32)
+    m = (a + b) * np.float32(0.5)
+    return (float(m[0]), float(m[1]), float(m[2]))
+
+
+def nkey(f):
+    n = f.normal
+    return (round(n.x * 1e4), round(n.y * 1e4), round(n.z * 1e4))
+
+
+def edge_key(e):
+    a, b = vkey(e.verts[0]), vkey(e.verts[1])
+    return (a, b) if a <= b else (b, a)
+
+
+class ObjectMap:
+    """One object's mesh being refined, and the values baked on it."""
+
+    def __init__(self, ob, sides, max_edge, albedo):
+        self.ob = ob
+        self.sides = sides                  # (1,) or (1, -1): front, back
+        self.albedo = albedo                # per material index, for the tone curve
+        self.m = np.array(ob.matrix_world)
+        self.normal_m = np.linalg.inv(self.m[:3, :3]).T
+        self.bm = bmesh.new()
+        self.bm.from_mesh(ob.data)
+        bmesh.ops.triangulate(self.bm, faces=self.bm.faces[:], quad_method='BEAUTY', ngon_method='BEAUTY')
+        self.coarse_refine(max_edge)
+        self.bm.normal_update()
+        self.known = {}                     # (side, vkey, nkey) -> (value, sigma)
+        self.centroids = {}                 # (side, face vkeys, nkey) -> (value, sigma)
+        self.settled = set()                # edge keys judged smooth enough
+        self.cand_edges = list(self.bm.edges)
+        self.cand_faces = list(self.bm.faces)
+        self.probes_baked = 0
+        self.splits = 0
+
+    def world_length(self, e):
+        d = np.array(e.verts[0].co) - np.array(e.verts[1].co)
+        return float(np.linalg.norm(self.m[:3, :3] @ d))
+
+    def coarse_refine(self, max_edge):
+        for _ in range(64):
+            long_edges = [e for e in self.bm.edges if self.world_length(e) > max_edge]
+            if not long_edges:
+                break
+            bmesh.ops.subdivide_edges(self.bm, edges=long_edges, cuts=1, use_grid_fill=True)
+            bmesh.ops.triangulate(self.bm, faces=[f for f in self.bm.faces if len(f.verts) > 3],
+                                  quad_method='BEAUTY', ngon_method='BEAUTY')
+
+    def world_point(self, co):
+        return self.m[:3, :3] @ np.asarray(co, dtype=np.float64) + self.m[:3, 3]
+
+    def world_face(self, f):
+        return [self.world_point(v.co) for v in f.verts]
+
+    def world_normal(self, f, side):
+        n = self.normal_m @ np.array(f.normal, dtype=np.float64)
+        return side * n / max(np.linalg.norm(n), 1e-30)
+
+    def request_missing(self, probes, tag):
+        for f in self.bm.faces:
+            nk = nkey(f)
+            for v in f.verts:
+                for s in self.sides:
+                    key = (s, vkey(v), nk)
+                    if key not in self.known:
+                        probes.add((tag, "v", key), self.world_point(v.co), self.world_normal(f, s),
+                                   self.world_face(f))
+
+    def request_candidates(self, probes, tag, min_edge):
+        for e in self.cand_edges:
+            if not e.is_valid or edge_key(e) in self.settled:
+                continue
+            if self.world_length(e) < 2 * min_edge:
+                self.settled.add(edge_key(e))
+                continue
+            mk = midpoint_key(e)
+            for f in e.link_faces:
+                for s in self.sides:
+                    key = (s, mk, nkey(f))
+                    if key not in self.known:
+                        probes.add((tag, "v", key), self.world_point(mk), self.world_normal(f, s),
+                                   self.world_face(f))
+        for f in self.cand_faces:
+            if not f.is_valid:
+                continue
+            c = sum((np.array(v.co, dtype=np.float64) for v in f.verts), np.zeros(3)) / len(f.verts)
+            ck = tuple(sorted(vkey(v) for v in f.verts))
+            for s in self.sides:
+                key = (s, ck, nkey(f))
+                if key not in self.centroids:
+                    probes.add((tag, "c", key), self.world_point(c), self.world_normal(f, s), self.world_face(f))
+
+    def store(self, kind, key, value, sigma):
+        (self.known if kind == "v" else self.centroids)[key] = (value, sigma)
+        self.probes_baked += 1
+
+    def used_keys(self):
+        """The (side, vertex, normal) keys the refined mesh's corners use."""
+        out = set()
+        for f in self.bm.faces:
+            nk = nkey(f)
+            for v in f.verts:
+                for s in self.sides:
+                    out.add((s, vkey(v), nk))
+        return out
+
+    def add_samples(self, key, value, sigma, weight):
+        """Combines a vertex's value with `weight` times as many samples more."""
+        v0, s0 = self.known[key]
+        w0 = 1.0 / (1.0 + weight)
+        w1 = weight / (1.0 + weight)
+        self.known[key] = (w0 * v0 + w1 * value, np.sqrt((w0 * s0) ** 2 + (w1 * sigma) ** 2))
+
+    def face_albedo(self, f):
+        return self.albedo[f.material_index] if f.material_index < len(self.albedo) else 1.0
+
+    def luminances(self):
+        """(nits, area) of the front-side corners, for the tone curve's key."""
+        nits, area = [], []
+        for f in self.bm.faces:
+            nk = nkey(f)
+            a = f.calc_area() / 3.0
+            for v in f.verts:
+                got = self.known.get((1, vkey(v), nk))
+                if got is not None:
+                    nits.append(self.face_albedo(f) * float(LUMA @ got[0]) / math.pi)
+                    area.append(a)
+        return nits, area
+
+    def differs(self, tone, f, measured, corners, weight):
+        """Whether a baked value differs from the value interpolated from `corners`
+        (a list of (value, sigma)) beyond the noise and the tolerance."""
+        y = float(LUMA @ measured[0])
+        yi = sum(float(LUMA @ c[0]) for c in corners) * weight
+        var = float(LUMA @ measured[1]) ** 2 + sum(float(LUMA @ c[1]) ** 2 for c in corners) * weight * weight
+        if abs(y - yi) <= NOISE_SIGMAS * math.sqrt(var):
+            return False
+        k = self.face_albedo(f) / math.pi
+        return abs(float(tone.levels(k * y)) - float(tone.levels(k * yi))) > self.tolerance
+
+    def decide(self, tone, min_edge):
+        """Marks the candidate edges to split; returns them (in a fixed order)."""
+        to_split = {}
+        for e in self.cand_edges:
+            if not e.is_valid or edge_key(e) in self.settled:
+                continue
+            mk = midpoint_key(e)
+            split = False
+            for f in e.link_faces:
+                nk = nkey(f)
+                for s in self.sides:
+                    m = self.known.get((s, mk, nk))
+                    a = self.known.get((s, vkey(e.verts[0]), nk))
+                    b = self.known.get((s, vkey(e.verts[1]), nk))
+                    if m is not None and a is not None and b is not None and self.differs(tone, f, m, [a, b], 0.5):
+                        split = True
+            if split:
+                to_split[e] = None
+            else:
+                self.settled.add(edge_key(e))
+        for f in self.cand_faces:
+            if not f.is_valid:
+                continue
+            ck = tuple(sorted(vkey(v) for v in f.verts))
+            nk = nkey(f)
+            for s in self.sides:
+                c = self.centroids.get((s, ck, nk))
+                corners = [self.known.get((s, vkey(v), nk)) for v in f.verts]
+                if c is None or any(x is None for x in corners):
+                    continue
+                if self.differs(tone, f, c, corners, 1.0 / len(corners)):
+                    for e in f.edges:
+                        if self.world_length(e) >= 2 * min_edge:
+                            to_split[e] = None
+                    break
+        return list(to_split)
+
+    def longest_edge_closure(self, edges):
+        """The edges to split so every triangle that loses an edge loses its longest
+        one too (Rivara's longest-edge bisection): halving a short edge alone would
+        leave ever thinner triangles, and a thin triangle's gradient is steep for
+        no reason in the light (lumitex's density rule would buy texels for it).
+        The new vertices on these extra edges are baked in the next pass."""
+        marked = dict.fromkeys(edges)      # ordered, so every run splits alike
+        stack = list(edges)
+        while stack:
+            e = stack.pop()
+            for f in e.link_faces:
+                longest = max(f.edges, key=self.world_length)
+                if longest not in marked:
+                    marked[longest] = None
+                    stack.append(longest)
+        return list(marked)
+
+    def split(self, edges):
+        edges = self.longest_edge_closure(edges)
+        before = len(self.bm.verts)
+        bmesh.ops.subdivide_edges(self.bm, edges=edges, cuts=1, use_grid_fill=True)
+        bmesh.ops.triangulate(self.bm, faces=[f for f in self.bm.faces if len(f.verts) > 3],
+                              quad_method='BEAUTY', ngon_method='BEAUTY')
+        self.bm.normal_update()
+        self.bm.verts.ensure_lookup_table()
+        new_verts = self.bm.verts[before:]
+        edges_next = {}     # insertion-ordered: the same probes in the same order every run
+        for v in new_verts:
+            for f in v.link_faces:
+                for e in f.edges:
+                    if edge_key(e) not in self.settled:
+                        edges_next[e] = True
+        # Centroids only in the first pass: a light feature can hide inside a
+        # coarse triangle, but once the mesh is refined around it the new
+        # triangles' edges find it (and a centroid costs as much as a midpoint).
+        self.cand_faces = []
+        self.cand_edges = list(edges_next)
+        self.splits += len(edges)
+        return len(new_verts)
+
+
+def material_albedo(ob):
+    """Luminance of each material slot's base colour (1 where an image drives it)."""
+    out = []
+    for slot in ob.material_slots:
+        m = slot.material
+        node = None
+        if m is not None and m.use_nodes:
+            node = next((x for x in m.node_tree.nodes if x.type == 'BSDF_PRINCIPLED'), None)
+        if node is None or node.inputs["Base Color"].is_linked:
+            out.append(1.0)
+        else:
+            c = node.inputs["Base Color"].default_value
+            out.append(float(LUMA @ np.array(c[:3])))
+    return out or [1.0]
+
+
+def build(objects, back_names, opts):
+    """Refines and bakes every object; returns ({name: ObjectMap}, stats)."""
+    t0 = time.time()
+    probe_mat = bpy.data.materials.new("lumitex_probe")
+    maps = []
+    for ob in objects:
+        om = ObjectMap(ob, (1, -1) if ob.name in back_names else (1,), opts["max_edge"], material_albedo(ob))
+        om.tolerance = opts["tolerance"]
+        maps.append(om)
+    lb.log("coarse meshes: %d triangles (max edge %.3g m)" % (sum(len(om.bm.faces) for om in maps), opts["max_edge"]))
+    passes = []
+    total = 0
+    refining = True
+    for pass_index in range(opts["max_passes"] + 2):
+        probes = Probes()
+        for i, om in enumerate(maps):
+            om.request_missing(probes, i)
+        missing = len(probes)
+        if refining:
+            for i, om in enumerate(maps):
+                om.request_candidates(probes, i, opts["min_edge"])
+            if total + len(probes) > opts["max_points"]:
+                lb.log("point budget (--max-points %d) reached: refinement stops" % opts["max_points"])
+                refining = False
+                probes = Probes()
+                for i, om in enumerate(maps):
+                    om.request_missing(probes, i)
+        if len(probes) == 0:
+            break
+        t = time.time()
+        value, sigma = bake_probes(probes.points, probes.normals, probes.faces, opts["samples"], 1 + pass_index,
+                                   probe_mat)
+        dt = time.time() - t
+        for (i, kind, key), v, s in zip(probes.keys, value, sigma):
+            maps[i].store(kind, key, v, s)
+        total += len(probes)
+        if not refining:
+            passes.append({"points": len(probes), "missing": missing, "split": 0, "bake_s": round(dt, 2)})
+            lb.log("pass %d: %d points baked in %.1f s (vertex values only)" % (pass_index, len(probes), dt))
+            break
+        nits, area = [], []
+        for om in maps:
+            a, b = om.luminances()
+            nits += a
+            area += b
+        tone = ToneCurve(nits, area)
+        split = 0
+        for om in maps:
+            edges = om.decide(tone, opts["min_edge"])
+            if edges:
+                split += om.split(edges)
+        passes.append({"points": len(probes), "missing": missing, "split": split, "bake_s": round(dt, 2)})
+        lb.log("pass %d: %d points baked in %.1f s (%d vertex values, the rest midpoints and centroids); "
+               "%d new vertices" % (pass_index, len(probes), dt, missing, split))
+        if split == 0 or pass_index + 1 >= opts["max_passes"]:
+            refining = False  # one more pass bakes the new vertices' missing values, if any
+    noise = reduce_noise(maps, opts, probe_mat, len(passes) + 1)
+    total += noise["points"]
+    bpy.data.materials.remove(probe_mat)
+    stats = {"passes": passes, "noise_passes": noise["passes"], "points_baked": total,
+             "seconds": round(time.time() - t0, 2),
+             "objects": {om.ob.name: {"triangles": len(om.bm.faces), "points_baked": om.probes_baked,
+                                      "sides": len(om.sides)} for om in maps}}
+    return maps, stats
+
+
+NOISE_FACTORS = (3, 15)   # extra samples, in multiples of --samples, a vertex may get
+
+
+def reduce_noise(maps, opts, material, seed):
+    """More samples where the measured noise shows: every vertex whose standard
+    error, through the tone curve, exceeds --noise-target display levels is baked
+    again with 3x or 15x as many samples (the fewer that bring it under the target,
+    by the 1/sqrt(samples) law), and the estimates are combined by their samples.
+    Vertices are few where the light is smooth, so their noise is what shows there
+    (an illumination map's vertex stands for a whole triangle fan), and this is
+    where samples are cheapest. Returns what it baked."""
+    target = opts["noise_target"]
+    done = {"passes": [], "points": 0}
+    if target <= 0:
+        return done
+    nits, area = [], []
+    for om in maps:
+        a, b = om.luminances()
+        nits += a
+        area += b
+    tone = ToneCurve(nits, area)
+    wanted = {f: Probes() for f in NOISE_FACTORS}
+    for i, om in enumerate(maps):
+        k_of = {}
+        for f in om.bm.faces:
+            nk = nkey(f)
+            for v in f.verts:
+                k_of[(vkey(v), nk)] = (om.face_albedo(f) / math.pi, f, v)
+        for key in sorted(om.used_keys()):
+            value, sigma = om.known[key]
+            k, f, v = k_of[key[1:]]
+            y, sy = float(LUMA @ value), float(LUMA @ sigma)
+            err = abs(float(tone.levels(k * (y + sy))) - float(tone.levels(k * y)))
+            if err <= target:
+                continue
+            need = (err / target) ** 2 - 1.0
+            factor = next((x for x in NOISE_FACTORS if x >= need), NOISE_FACTORS[-1])
+            wanted[factor].add((i, key), om.world_point(v.co), om.world_normal(f, key[0]), om.world_face(f))
+    for factor, probes in wanted.items():
+        if len(probes) == 0:
+            continue
+        t = time.time()
+        value, sigma = bake_probes(probes.points, probes.normals, probes.faces, opts["samples"] * factor,
+                                   seed + factor, material)
+        for (i, key), v, s in zip(probes.keys, value, sigma):
+            maps[i].add_samples(key, v, s, float(factor))
+            maps[i].probes_baked += 1
+        dt = time.time() - t
+        done["passes"].append({"points": len(probes), "samples": opts["samples"] * factor, "bake_s": round(dt, 2)})
+        done["points"] += len(probes)
+        lb.log("noise: %d vertices above %.3g levels baked again with %d samples in %.1f s"
+               % (len(probes), target, opts["samples"] * factor, dt))
+    return done
+
+
+def finish(om):
+    """Writes the refined mesh into the object (flat faces: a corner's
+    illuminance belongs to the face it is on) and returns, per corner, its key
+    (position, face normal) and, per side, {key: (value, sigma)}."""
+    for f in om.bm.faces:
+        f.smooth = False
+    key_of = []
+    for f in om.bm.faces:             # to_mesh keeps this order of faces and corners
+        nk = nkey(f)
+        for v in f.verts:
+            key_of.append((vkey(v), nk))
+    per_side = {}
+    for s in om.sides:
+        got = {}
+        for k in key_of:
+            if k not in got:
+                x = om.known.get((s,) + k)
+                if x is None:
+                    lb.fail("internal error: object %s has a corner with no baked value" % om.ob.name)
+                got[k] = x
+        per_side[s] = got
+    om.bm.to_mesh(om.ob.data)
+    om.ob.data.update()
+    om.bm.free()
+    return key_of, per_side
