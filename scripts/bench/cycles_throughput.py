@@ -63,11 +63,17 @@ def main():
             points.append(sum(tri) / 3.0)
             normals.append(n)
             faces.append(tri)
-    pick = rng.integers(0, len(points), opts["probes"])
+    # Spread over the faces (area-weighted, random barycentric points), as an
+    # illumination map's probes are: piled-up probes would slow the BVH.
+    area = np.array([np.linalg.norm(np.cross(f[1] - f[0], f[2] - f[0])) for f in faces])
+    pick = rng.choice(len(faces), opts["probes"], p=area / area.sum())
+    b = rng.random((opts["probes"], 2))
+    b = np.where(b.sum(axis=1, keepdims=True) > 1, 1 - b, b)
+    probe_points = [faces[i][0] + b[k, 0] * (faces[i][1] - faces[i][0]) + b[k, 1] * (faces[i][2] - faces[i][0])
+                    for k, i in enumerate(pick)]
     mat = bpy.data.materials.new("probe")
     t = time.perf_counter()
-    imap.bake_probes([points[i] for i in pick], [normals[i] for i in pick], [faces[i] for i in pick],
-                     3 * opts["samples"], 1, mat)
+    imap.bake_probes(probe_points, [normals[i] for i in pick], [faces[i] for i in pick], 3 * opts["samples"], 1, mat)
     dt = time.perf_counter() - t
     out["probe_bake"] = {"probes": opts["probes"], "seconds": round(dt, 2),
                          "msamples_per_s": round(3 * opts["probes"] * opts["samples"] / dt / 1e6, 3)}

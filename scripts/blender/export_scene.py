@@ -246,16 +246,34 @@ def filter_within_noise(me, key_of, index, value, error):
     return value, error
 
 
-def back_lit_materials(ob, key_of, got):
-    """Names of the materials some of whose faces got light on their back side."""
-    lit = set()
+LUMA = (0.2126, 0.7152, 0.0722)
+BACK_LIT_SHARE = 0.005   # a back side this much dimmer than the scene's front sides on average is unlit
+
+
+def mean_illuminance(ob, key_of, got, totals):
+    """Adds each material's area and area x mean illuminance (luminance, lux) of
+    one side to totals[material name] = [area, sum]."""
     me = ob.data
     for poly in me.polygons:
-        if any(max(got[key_of[li]][0]) > 0.0 for li in range(poly.loop_start, poly.loop_start + poly.loop_total)):
-            if poly.material_index < len(ob.material_slots):
-                m = ob.material_slots[poly.material_index].material
-                lit.add(m.name if m is not None else "")
-    return lit
+        y = sum(sum(c * w for c, w in zip(got[key_of[li]][0], LUMA))
+                for li in range(poly.loop_start, poly.loop_start + poly.loop_total)) / poly.loop_total
+        name = ""
+        if poly.material_index < len(ob.material_slots) and ob.material_slots[poly.material_index].material:
+            name = ob.material_slots[poly.material_index].material.name
+        t = totals.setdefault(name, [0.0, 0.0])
+        t[0] += poly.area
+        t[1] += poly.area * y
+
+
+def back_lit_materials(front, back):
+    """Names of the materials whose back sides get light: on average more than
+    BACK_LIT_SHARE of the scene's front sides' mean illuminance. (Exactly zero
+    was the rule when the objects' own corners were baked; a probe's few rays
+    that slip along a contact, where a box stands on the floor, leave its inside
+    a tenth of a lux, which is no reason to write the box double-sided.)"""
+    area = sum(t[0] for t in front.values())
+    scene_mean = sum(t[1] for t in front.values()) / area if area > 0 else 0.0
+    return {name for name, (a, total) in back.items() if a > 0 and total / a > BACK_LIT_SHARE * scene_mean}
 
 
 def lit_by_anything(scene, objects):
@@ -317,9 +335,9 @@ def lumitex_material_extras(material):
 def complete_gltf(path, opts, blend_path, warnings, lit_back):
     """Completes what Blender's exporter wrote, for lumitex's material mapping.
 
-    A material whose back sides got no light at all anywhere (the outside of a
-    closed room under a black world), that neither emits nor transmits, is made
-    single-sided: its back would be plain black, and counting that black area
+    A material whose back sides get almost no light (back_lit_materials; the
+    outside of a closed room under a black world, the inside of a box on the
+    floor), that neither emits nor transmits, is made single-sided: its back would be plain black, and counting that black area
     would drag the scene's log-average luminance (the tone mapping's key) down."""
     with open(path, "r", encoding="utf-8") as f:
         doc = json.load(f)
@@ -331,7 +349,8 @@ def complete_gltf(path, opts, blend_path, warnings, lit_back):
         emits = max(mat.get("emissiveFactor", [0.0, 0.0, 0.0])) > 0.0
         if mat.get("doubleSided") and mat.get("name", "") not in lit_back and not emits and extras["lumitex"]["ktd"] == 0.0:
             mat["doubleSided"] = False
-            lb.log("material %s: back sides unlit everywhere, exported single-sided" % mat.get("name", "?"))
+            lb.log("material %s: back sides unlit (under %g of the front sides' mean), exported single-sided"
+                   % (mat.get("name", "?"), BACK_LIT_SHARE))
         # Emission: Blender's strength is radiance (W/(m2 sr)); lumitex reads
         # SelfLum in nits = emissiveFactor x emissive_strength.
         ef = mat.get("emissiveFactor", [0.0, 0.0, 0.0])
@@ -411,18 +430,19 @@ def main():
     finally:
         restore_materials()
     total = 0
-    lit_back = set()
+    front_totals, back_totals = {}, {}
     stored = {}
     for om in maps:
         ob = om.ob
         triangles = len(om.bm.faces)
         total += triangles
         key_of, per_side = imap.finish(om)
+        mean_illuminance(ob, key_of, per_side[1], front_totals)
         front = store_map(ob, "ILLUMINANCE_FRONT", key_of, per_side[1])
         back = (0.0, None)
         if -1 in per_side:
             back = store_map(ob, "ILLUMINANCE_BACK", key_of, per_side[-1])
-            lit_back |= back_lit_materials(ob, key_of, per_side[-1])
+            mean_illuminance(ob, key_of, per_side[-1], back_totals)
         stored[ob.name] = (triangles, front, back)
     for name, (triangles, front, back) in stored.items():
         pct = lambda r: "n/a" if r is None else "%.2f %%" % (100 * r)
@@ -443,6 +463,7 @@ def main():
         export_draco_mesh_compression_enable=False)
     if 'FINISHED' not in result:
         lb.fail("Blender's glTF exporter failed (%s)" % result)
+    lit_back = back_lit_materials(front_totals, back_totals)
     complete_gltf(os.path.abspath(opts["out"]), opts, blend_path, warnings, lit_back)
     for w in warnings:
         lb.log("warning: " + w)

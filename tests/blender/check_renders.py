@@ -9,7 +9,7 @@ Regions, on the tone-mapped reference (8-bit sRGB, the export's own mapping):
   spot   pixels whose brightest channel is at least 0.9 of display white,
          eroded by 2 pixels (the reference's spot edge is as sharp as the light;
          the illumination map's is as sharp as its mesh, which the export
-         refines to --max-edge, so the rim is judged by the whole-image figure)
+         refines down to --min-edge, so the rim is judged by the whole-image figure)
   image  every pixel, both images averaged over 5 x 5 pixels first (the
          reference's path-tracing noise would otherwise dominate; the raw
          figure is reported too, and the one over 11 x 11 pixels, where a
