@@ -1,8 +1,9 @@
 """Builds furnished_room.blend: a 6 x 5 x 3 m room with several objects, the
 case none of the other examples covers. A spot lights a table whose top is
 wood (a texture) and throws the table's shadow onto the floor; a poster (a
-texture) hangs on the west wall; a point light hides behind a small shield in
-the north-east corner, so only the walls behind it see it; a lamp on a cabinet
+texture) hangs on the west wall; a point light hides behind a small paper
+screen in the north-east corner (translucent: it glows with half the light that
+reaches its back, and the walls behind it see the lamp itself); a lamp on a cabinet
 glows (an emitter); a shelf and two chairs stand about. Twelve boxes, a few
 hundred faces: almost every triangle the export makes is one the light needs.
 
@@ -28,7 +29,9 @@ def main():
     wall = kit.material("wall", (0.78, 0.76, 0.72))
     ceiling = kit.material("ceiling", (0.85, 0.85, 0.85))
     dark = kit.material("furniture", (0.3, 0.22, 0.16))
-    grey = kit.material("shield", (0.35, 0.35, 0.37))
+    grey = kit.material("chairs", (0.35, 0.35, 0.37))
+    # Translucent paper: half the light through (ktd 0.5), the rest reflected.
+    paper = kit.material("paper_screen", (0.92, 0.9, 0.84), transmission=0.5)
     lamp = kit.material("lamp", (0.9, 0.85, 0.7), emission=(1.0, 0.82, 0.6), emission_strength=12.0)
 
     w, d, h = 6.0, 5.0, 3.0
@@ -44,7 +47,7 @@ def main():
     kit.quad_object("poster", [(x, -0.9, 1.1), (x, -0.9, 2.2), (x, 0.1, 2.2), (x, 0.1, 1.1)][::-1],
                     [(1, 0), (1, 1), (0, 1), (0, 0)], poster)
     # A point light behind a shield in the north-east corner.
-    kit.box("corner_shield", (2.3, 1.9, 0.0), (0.9, 0.06, 1.6), grey)
+    kit.box("corner_shield", (2.3, 1.9, 0.0), (0.9, 0.06, 1.6), paper)
     kit.point("behind_shield", (2.5, 2.2, 1.2), 40.0, radius=0.05)
     # A glowing lamp on a cabinet by the south wall.
     kit.box("cabinet", (-2.2, -2.1, 0.0), (0.9, 0.5, 0.8), dark)

@@ -310,28 +310,6 @@ def principled(material):
     return None
 
 
-def lumitex_material_extras(material):
-    """kd and ktd for lumitex: custom properties lumitex_kd / lumitex_ktd win;
-    else Principled Transmission (times 1 - metallic) is taken as ktd, the
-    rest of the non-metallic part as kd (lumitex models diffuse light only)."""
-    ktd, kd = None, None
-    if material is not None:
-        if "lumitex_ktd" in material:
-            ktd = float(material["lumitex_ktd"])
-        if "lumitex_kd" in material:
-            kd = float(material["lumitex_kd"])
-    node = principled(material)
-    if ktd is None and node is not None:
-        t = node.inputs["Transmission"].default_value if "Transmission" in node.inputs else 0.0
-        m = node.inputs["Metallic"].default_value if "Metallic" in node.inputs else 0.0
-        ktd = float(t) * (1.0 - float(m))
-    if ktd is None:
-        ktd = 0.0
-    if kd is None:
-        kd = 1.0 - ktd
-    return {"kd": kd, "ktd": ktd}
-
-
 def complete_gltf(path, opts, blend_path, warnings, lit_back):
     """Completes what Blender's exporter wrote, for lumitex's material mapping.
 
@@ -345,7 +323,24 @@ def complete_gltf(path, opts, blend_path, warnings, lit_back):
     for mat in doc.get("materials", []):
         blender_mat = bpy.data.materials.get(mat.get("name", ""))
         extras = mat.setdefault("extras", {})
-        extras["lumitex"] = lumitex_material_extras(blender_mat)
+        kd, ktd = lb.material_kd_ktd(blender_mat)
+        extras["lumitex"] = {"kd": kd, "ktd": ktd}
+        if ktd > 0.0:
+            # The bake and the reference carried this light through the surface
+            # as diffuse transmission (lb.make_materials_lambertian); say so in the
+            # form lumitex reads, instead of Principled's specular transmission.
+            ext = mat.setdefault("extensions", {})
+            ext.pop("KHR_materials_transmission", None)
+            ext.pop("KHR_materials_volume", None)
+            ext["KHR_materials_diffuse_transmission"] = {"diffuseTransmissionFactor": ktd}
+            used_ext.add("KHR_materials_diffuse_transmission")
+            # Blender's exporter gives a transmitting material a specular 0.5 of
+            # its own making; with Specular 0 in Blender there is none.
+            node = principled(blender_mat)
+            if node is not None and "Specular" in node.inputs and not node.inputs["Specular"].is_linked and \
+                    node.inputs["Specular"].default_value == 0.0:
+                ext.pop("KHR_materials_specular", None)
+                ext.pop("KHR_materials_ior", None)
         emits = max(mat.get("emissiveFactor", [0.0, 0.0, 0.0])) > 0.0
         if mat.get("doubleSided") and mat.get("name", "") not in lit_back and not emits and extras["lumitex"]["ktd"] == 0.0:
             mat["doubleSided"] = False
@@ -359,8 +354,14 @@ def complete_gltf(path, opts, blend_path, warnings, lit_back):
             es = ext.setdefault("KHR_materials_emissive_strength", {})
             es["emissiveStrength"] = es.get("emissiveStrength", 1.0) * lb.NITS_PER_RADIANCE
             used_ext.add("KHR_materials_emissive_strength")
+    still = set()
+    for mat in doc.get("materials", []):
+        still |= set(mat.get("extensions", {}).keys())
+    used_ext = {e for e in used_ext if not e.startswith("KHR_materials_") or e in still}
     if used_ext:
         doc["extensionsUsed"] = sorted(used_ext)
+    if "extensionsRequired" in doc:
+        doc["extensionsRequired"] = [e for e in doc["extensionsRequired"] if e in used_ext]
     asset = doc.setdefault("asset", {})
     asset.setdefault("extras", {})["lumitex"] = {
         "source": os.path.basename(blend_path),

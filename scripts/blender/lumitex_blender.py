@@ -81,14 +81,60 @@ def _feed(nt, src_socket, dst_socket):
         dst_socket.default_value = src_socket.default_value
 
 
+def principled_node(material):
+    if material is None or not material.use_nodes:
+        return None
+    return next((x for x in material.node_tree.nodes if x.type == 'BSDF_PRINCIPLED'), None)
+
+
+def material_kd_ktd(material):
+    """kd and ktd for lumitex (the paper's diffuse reflection and transmission):
+    custom properties lumitex_kd / lumitex_ktd win; else Principled Transmission
+    (times 1 - metallic) is ktd and kd = 1 - ktd (lumitex models diffuse light only)."""
+    ktd, kd = None, None
+    if material is not None:
+        if "lumitex_ktd" in material:
+            ktd = float(material["lumitex_ktd"])
+        if "lumitex_kd" in material:
+            kd = float(material["lumitex_kd"])
+    node = principled_node(material)
+    if ktd is None and node is not None:
+        t = node.inputs["Transmission"].default_value if "Transmission" in node.inputs else 0.0
+        m = node.inputs["Metallic"].default_value if "Metallic" in node.inputs else 0.0
+        ktd = float(t) * (1.0 - float(m))
+    if ktd is None:
+        ktd = 0.0
+    if kd is None:
+        kd = 1.0 - ktd
+    return kd, ktd
+
+
+def _scaled(nt, socket, factor, target):
+    """Feeds `target` with `socket`'s colour times factor (a Multiply node when
+    the factor is not 1)."""
+    if factor == 1.0:
+        _feed(nt, socket, target)
+        return []
+    mul = nt.nodes.new("ShaderNodeMixRGB")
+    mul.blend_type = 'MULTIPLY'
+    mul.inputs["Fac"].default_value = 1.0
+    _feed(nt, socket, mul.inputs["Color1"])
+    mul.inputs["Color2"].default_value = (factor, factor, factor, 1.0)
+    nt.links.new(mul.outputs["Color"], target)
+    return [mul]
+
+
 def make_materials_lambertian():
-    """Rewires every Principled BSDF material as lumitex models it: a
-    Lambertian Diffuse BSDF (roughness 0) of the same base colour (its image
-    too) plus the same emission. Cycles' Principled diffuse is not Lambertian
-    (its retro-reflection adds 1.5% at 55 degrees' incidence with roughness 1),
-    so the bake and the reference both use this form. Returns the number of
-    materials rewired and a function that restores the original wiring.
-    (Transmission is not carried into the light transport.)"""
+    """Rewires every Principled BSDF material as lumitex models it (the
+    paper's L = color (kd E+ + ktd E-) / pi + SelfLum): a Lambertian Diffuse
+    BSDF (roughness 0) of the base colour (its image too) times kd, plus a
+    Translucent BSDF (diffuse transmission) of the base colour times ktd where
+    ktd > 0, plus the same emission (material_kd_ktd gives kd and ktd). Cycles'
+    Principled diffuse is not Lambertian (its retro-reflection adds 1.5% at 55
+    degrees' incidence with roughness 1), and its Transmission is specular
+    (refraction), so the bake and the reference both use this form and the
+    export writes ktd as KHR_materials_diffuse_transmission. Returns the number
+    of materials rewired and a function that restores the original wiring."""
     import bpy
     undo = []
     for mat in bpy.data.materials:
@@ -101,17 +147,28 @@ def make_materials_lambertian():
         if p is None or out is None:
             continue
         old = out.inputs["Surface"].links[0].from_socket if out.inputs["Surface"].is_linked else None
+        kd, ktd = material_kd_ktd(mat)
         d = nt.nodes.new("ShaderNodeBsdfDiffuse")
         d.inputs["Roughness"].default_value = 0.0
-        _feed(nt, p.inputs["Base Color"], d.inputs["Color"])
+        nodes = [d] + _scaled(nt, p.inputs["Base Color"], kd, d.inputs["Color"])
         e = nt.nodes.new("ShaderNodeEmission")
         _feed(nt, p.inputs["Emission"], e.inputs["Color"])
         _feed(nt, p.inputs["Emission Strength"], e.inputs["Strength"])
         add = nt.nodes.new("ShaderNodeAddShader")
         nt.links.new(d.outputs[0], add.inputs[0])
         nt.links.new(e.outputs[0], add.inputs[1])
-        nt.links.new(add.outputs[0], out.inputs["Surface"])
-        undo.append((nt, out, old, (d, e, add)))
+        nodes += [e, add]
+        surface = add.outputs[0]
+        if ktd > 0.0:
+            t = nt.nodes.new("ShaderNodeBsdfTranslucent")
+            nodes += [t] + _scaled(nt, p.inputs["Base Color"], ktd, t.inputs["Color"])
+            add2 = nt.nodes.new("ShaderNodeAddShader")
+            nt.links.new(surface, add2.inputs[0])
+            nt.links.new(t.outputs[0], add2.inputs[1])
+            nodes.append(add2)
+            surface = add2.outputs[0]
+        nt.links.new(surface, out.inputs["Surface"])
+        undo.append((nt, out, old, tuple(nodes)))
 
     def restore():
         for nt, out, old, nodes in undo:

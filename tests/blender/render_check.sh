@@ -29,7 +29,12 @@ blender -b "$work/$scene.blend" -P "$repo/scripts/blender/export_scene.py" -- "$
   --samples "$samples" $export_args > "$work/export.log" 2>&1 || { tail -40 "$work/export.log"; exit 1; }
 grep "lumitex-blender: wrote" "$work/export.log"
 step "lumitex export"
-"$build/lumitex" export "$work/$scene.gltf" -o "$work/out" --gzip --baseline vertex-color --quiet
+"$build/lumitex" export "$work/$scene.gltf" -o "$work/out" --gzip --baseline vertex-color --quiet 2> "$work/lumitex.log" \
+  || { cat "$work/lumitex.log"; exit 1; }
+cat "$work/lumitex.log"
+# Every example material is diffuse (the paper screen a diffuse transmitter):
+# the export must say so in a form lumitex reads without a material warning.
+if grep -q "metallic or specular" "$work/lumitex.log"; then echo "FAIL: lumitex read a material as specular"; exit 1; fi
 step "rendering reference, VRML, glTF, baseline"
 BLENDER_EXTERN_DRACO_LIBRARY_PATH="$build/libextern_draco.so" \
   blender -b "$work/$scene.blend" -P "$repo/scripts/blender/render.py" -- "$work/out" "$work/renders" \
