@@ -32,7 +32,7 @@ def main():
     grey = kit.material("chairs", (0.35, 0.35, 0.37))
     # Translucent paper: half the light through (ktd 0.5), the rest reflected.
     paper = kit.material("paper_screen", (0.92, 0.9, 0.84), transmission=0.5)
-    lamp = kit.material("lamp", (0.9, 0.85, 0.7), emission=(1.0, 0.82, 0.6), emission_strength=12.0)
+    lamp = kit.material("lamp", (0.9, 0.85, 0.7), emission=(1.0, 0.82, 0.6), emission_strength=3.0)
 
     w, d, h = 6.0, 5.0, 3.0
     kit.room(w, d, h, floor, wall, ceiling)
@@ -41,14 +41,14 @@ def main():
     kit.box("table_top", (tx, ty, 0.70), (1.4, 0.8, 0.05), wood)
     for i, (lx, ly) in enumerate(((-0.62, -0.32), (0.62, -0.32), (-0.62, 0.32), (0.62, 0.32))):
         kit.box("table_leg_%d" % i, (tx + lx, ty + ly, 0.0), (0.06, 0.06, 0.70), dark)
-    kit.spot("spot", (tx - 0.3, ty - 0.2, 2.9), (tx, ty, 0.75), 500.0, math.radians(40), 0.15)
+    kit.spot("spot", (tx - 0.3, ty - 0.2, 2.9), (tx, ty, 0.75), 900.0, math.radians(40), 0.15)
     # The poster on the west wall, 1 cm in front of it.
     x = -w / 2 + 0.01
     kit.quad_object("poster", [(x, -0.9, 1.1), (x, -0.9, 2.2), (x, 0.1, 2.2), (x, 0.1, 1.1)][::-1],
                     [(1, 0), (1, 1), (0, 1), (0, 0)], poster)
     # A point light behind a shield in the north-east corner.
     kit.box("corner_shield", (2.3, 1.9, 0.0), (0.9, 0.06, 1.6), paper)
-    kit.point("behind_shield", (2.5, 2.2, 1.2), 40.0, radius=0.05)
+    kit.point("behind_shield", (2.45, 2.3, 1.2), 10.0, radius=0.05)
     # A glowing lamp on a cabinet by the south wall.
     kit.box("cabinet", (-2.2, -2.1, 0.0), (0.9, 0.5, 0.8), dark)
     kit.box("lamp", (-2.2, -2.1, 0.8), (0.3, 0.3, 0.4), lamp)

@@ -471,14 +471,15 @@ def build(objects, back_names, opts):
     return maps, stats
 
 
-NOISE_FACTORS = (3, 15)   # extra samples, in multiples of --samples, a vertex may get
+NOISE_FACTORS = (1, 2, 3, 5, 8, 15)   # extra samples, in multiples of --samples, a vertex may get
 
 
 def reduce_noise(maps, opts, material, seed):
     """More samples where the measured noise shows: every vertex whose standard
     error, through the tone curve, exceeds --noise-target display levels is baked
-    again with 3x or 15x as many samples (the fewer that bring it under the target,
-    by the 1/sqrt(samples) law), and the estimates are combined by their samples.
+    again with 1, 2, 3, 5, 8 or 15 times as many samples more (the fewest that bring
+    it under the target by the 1/sqrt(samples) law; one bake call each), and the
+    estimates are combined by their samples.
     Vertices are few where the light is smooth, so their noise is what shows there
     (an illumination map's vertex stands for a whole triangle fan), and this is
     where samples are cheapest. Returns what it baked."""
