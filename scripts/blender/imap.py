@@ -405,6 +405,16 @@ def material_albedo(ob):
     return out or [1.0]
 
 
+def scene_tone_curve(maps):
+    """The tone curve of the map so far: every object's front-side corners."""
+    nits, area = [], []
+    for om in maps:
+        a, b = om.luminances()
+        nits += a
+        area += b
+    return ToneCurve(nits, area)
+
+
 def build(objects, back_names, opts):
     """Refines and bakes every object; returns ({name: ObjectMap}, stats)."""
     t0 = time.time()
@@ -445,12 +455,7 @@ def build(objects, back_names, opts):
             passes.append({"points": len(probes), "missing": missing, "split": 0, "bake_s": round(dt, 2)})
             lb.log("pass %d: %d points baked in %.1f s (vertex values only)" % (pass_index, len(probes), dt))
             break
-        nits, area = [], []
-        for om in maps:
-            a, b = om.luminances()
-            nits += a
-            area += b
-        tone = ToneCurve(nits, area)
+        tone = scene_tone_curve(maps)
         split = 0
         for om in maps:
             edges = om.decide(tone, opts["min_edge"])
@@ -487,12 +492,7 @@ def reduce_noise(maps, opts, material, seed):
     done = {"passes": [], "points": 0}
     if target <= 0:
         return done
-    nits, area = [], []
-    for om in maps:
-        a, b = om.luminances()
-        nits += a
-        area += b
-    tone = ToneCurve(nits, area)
+    tone = scene_tone_curve(maps)
     wanted = {f: Probes() for f in NOISE_FACTORS}
     for i, om in enumerate(maps):
         k_of = {}
