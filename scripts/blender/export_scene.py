@@ -38,7 +38,7 @@ USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
 
 def parse(args):
     opts = {"out": None, "samples": 128, "max_edge": 0.5, "min_edge": 0.05, "tolerance": 2.0,
-            "max_points": 200000, "max_passes": 12, "noise_target": 1.0, "bounces": 4, "threads": 0}
+            "max_points": 200000, "max_passes": 12, "noise_target": 0.0, "bounces": 4, "threads": 0}
     lengths = ("max_edge", "min_edge", "tolerance", "noise_target")
     i = 0
     while i < len(args):

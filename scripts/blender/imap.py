@@ -34,6 +34,11 @@ The split edges' midpoints become vertices with the values already baked;
 the new edges and triangles are the next pass's candidates. It stops when
 nothing disagrees, at max_passes, or when the next pass would take the probes
 past max_points (then only the missing vertex values are baked).
+
+Then, optionally, more samples where the noise shows (reduce_noise, --noise-target),
+and every probe is pooled into the vertex values (ObjectMap.pool): the least-squares
+fit of the piecewise-linear map to the vertices, the unsplit edges' midpoints and
+the centroids.
 """
 import math
 import time
@@ -199,6 +204,7 @@ class ObjectMap:
         self.coarse_refine(max_edge)
         self.bm.normal_update()
         self.known = {}                     # (side, vkey, nkey) -> (value, sigma)
+        self.samples = {}                   # vertex key -> samples behind it, in --samples (1 if absent)
         self.centroids = {}                 # (side, face vkeys, nkey) -> (value, sigma)
         self.settled = set()                # edge keys judged smooth enough
         self.cand_edges = list(self.bm.edges)
@@ -280,9 +286,85 @@ class ObjectMap:
     def add_samples(self, key, value, sigma, weight):
         """Combines a vertex's value with `weight` times as many samples more."""
         v0, s0 = self.known[key]
-        w0 = 1.0 / (1.0 + weight)
-        w1 = weight / (1.0 + weight)
+        n0 = self.samples.get(key, 1.0)
+        w0 = n0 / (n0 + weight)
+        w1 = weight / (n0 + weight)
         self.known[key] = (w0 * v0 + w1 * value, np.sqrt((w0 * s0) ** 2 + (w1 * sigma) ** 2))
+        self.samples[key] = n0 + weight
+
+    def pool(self, apply):
+        """Every probe that still describes the final mesh counts: the midpoint of an
+        edge that was not split estimates the mean of its ends, a centroid the mean
+        of its triangle's corners. The vertex values are the least-squares fit of
+        the piecewise-linear map to all of them (weights: samples), which is the
+        map closest to the light there, not only at its vertices, and averages the
+        noise of about three probes more per vertex. A vertex whose value has no
+        noise to speak of (standard error under 1e-3 of it: a direct light's
+        shadow-free bake) keeps its own value. Returns {key: gain}, the factor by
+        which the fit multiplies the samples behind each vertex; with `apply`,
+        the values and standard errors (divided by sqrt(gain)) are replaced."""
+        keys = sorted(self.used_keys())
+        index = {k: i for i, k in enumerate(keys)}
+        p = np.array([self.known[k][0] for k in keys], dtype=np.float64).reshape(-1, 3)
+        sig = np.array([self.known[k][1] for k in keys], dtype=np.float64).reshape(-1, 3)
+        n = np.array([self.samples.get(k, 1.0) for k in keys])
+        free = (sig @ LUMA) > 1e-3 * (p @ LUMA)
+        obs_idx, obs_val = [], []
+        seen = set()
+        for e in self.bm.edges:
+            mk = midpoint_key(e)
+            for f in e.link_faces:
+                nk = nkey(f)
+                for s in self.sides:
+                    m = self.known.get((s, mk, nk))
+                    a = index.get((s, vkey(e.verts[0]), nk))
+                    b = index.get((s, vkey(e.verts[1]), nk))
+                    if m is None or a is None or b is None or (s, mk, nk) in seen:
+                        continue
+                    seen.add((s, mk, nk))
+                    obs_idx.append((a, b, -1))
+                    obs_val.append(m[0])
+        for f in self.bm.faces:
+            ck = tuple(sorted(vkey(v) for v in f.verts))
+            nk = nkey(f)
+            for s in self.sides:
+                c = self.centroids.get((s, ck, nk))
+                ids = [index.get((s, vkey(v), nk)) for v in f.verts]
+                if c is not None and None not in ids and len(ids) == 3:
+                    obs_idx.append(tuple(ids))
+                    obs_val.append(c[0])
+        if not obs_idx:
+            return {k: 1.0 for k in keys}
+        idx = np.array(obs_idx)
+        val = np.array(obs_val, dtype=np.float64).reshape(-1, 3)
+        k = np.where(idx[:, 2] < 0, 2.0, 3.0)          # corners averaged by the observation
+        c = 1.0 / k
+        idx = np.where(idx < 0, idx[:, :1], idx)         # a midpoint's third slot repeats a, weight 0
+        use = np.stack([np.ones(len(idx)), np.ones(len(idx)), (k == 3).astype(float)], axis=1)
+        count = len(keys)
+
+        def scatter(w):  # sum of w[:, j, ...] into the vertices idx[:, j], for j = 0, 1, 2
+            flat = idx.ravel()
+            if w.ndim == 2:
+                return np.bincount(flat, weights=w.ravel(), minlength=count)
+            return np.stack([np.bincount(flat, weights=w[:, :, ch].ravel(), minlength=count) for ch in range(3)],
+                            axis=1)
+
+        wc = use * c[:, None]                            # (obs, 3): each corner's weight times c
+        diag = n + scatter(wc * c[:, None])
+        gain = diag / n
+        x = p.copy()
+        for _ in range(40):                              # Jacobi; diagonally dominant, so it converges
+            pred = (x[idx] * use[:, :, None]).sum(axis=1) * c[:, None]   # each observation's prediction
+            # For each corner: c x (m - the prediction without this corner).
+            other = pred[:, None, :] - c[:, None, None] * x[idx]
+            rhs = n[:, None] * p + scatter(wc[:, :, None] * (val[:, None, :] - other))
+            x = np.where(free[:, None], rhs / diag[:, None], p)
+        gain = np.where(free, gain, 1.0)
+        if apply:
+            for i, key in enumerate(keys):
+                self.known[key] = (np.maximum(x[i], 0.0), sig[i] / math.sqrt(gain[i]))
+        return {key: float(gain[i]) for i, key in enumerate(keys)}
 
     def face_albedo(self, f):
         return self.albedo[f.material_index] if f.material_index < len(self.albedo) else 1.0
@@ -468,6 +550,8 @@ def build(objects, back_names, opts):
             refining = False  # one more pass bakes the new vertices' missing values, if any
     noise = reduce_noise(maps, opts, probe_mat, len(passes) + 1)
     total += noise["points"]
+    for om in maps:
+        om.pool(apply=True)
     bpy.data.materials.remove(probe_mat)
     stats = {"passes": passes, "noise_passes": noise["passes"], "points_baked": total,
              "seconds": round(time.time() - t0, 2),
@@ -495,6 +579,7 @@ def reduce_noise(maps, opts, material, seed):
     tone = scene_tone_curve(maps)
     wanted = {f: Probes() for f in NOISE_FACTORS}
     for i, om in enumerate(maps):
+        gain = om.pool(apply=False)
         k_of = {}
         for f in om.bm.faces:
             nk = nkey(f)
@@ -503,11 +588,11 @@ def reduce_noise(maps, opts, material, seed):
         for key in sorted(om.used_keys()):
             value, sigma = om.known[key]
             k, f, v = k_of[key[1:]]
-            y, sy = float(LUMA @ value), float(LUMA @ sigma)
+            y, sy = float(LUMA @ value), float(LUMA @ sigma) / math.sqrt(gain[key])
             err = abs(float(tone.levels(k * (y + sy))) - float(tone.levels(k * y)))
             if err <= target:
                 continue
-            need = (err / target) ** 2 - 1.0
+            need = ((err / target) ** 2 - 1.0) * gain[key]   # in the vertex's own samples
             factor = next((x for x in NOISE_FACTORS if x >= need), NOISE_FACTORS[-1])
             wanted[factor].add((i, key), om.world_point(v.co), om.world_normal(f, key[0]), om.world_face(f))
     for factor, probes in wanted.items():
