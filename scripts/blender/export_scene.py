@@ -39,7 +39,7 @@ USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
 def parse(args):
     opts = {"out": None, "samples": 128, "max_edge": 0.5, "min_edge": 0.05, "tolerance": 2.0,
             "max_points": 200000, "max_passes": 12, "noise_target": 0.0, "bounces": 4, "threads": 0}
-    lengths = ("max_edge", "min_edge", "tolerance", "noise_target")
+    reals = ("max_edge", "min_edge", "tolerance", "noise_target")  # the rest are whole numbers
     i = 0
     while i < len(args):
         a = args[i]
@@ -52,7 +52,7 @@ def parse(args):
             except ValueError:
                 lb.fail("%s takes a number, not '%s'" % (a, args[i + 1]), 2)
             key = a[2:].replace("-", "_")
-            if key in lengths:
+            if key in reals:
                 if not (v > 0 or (key == "noise_target" and v == 0)) or not math.isfinite(v):
                     lb.fail("%s takes a positive %s" % (a, "number of display levels" if key == "tolerance"
                                                         else "length in metres"), 2)
@@ -107,17 +107,11 @@ def backs_to_bake(scene, objects):
     its back from anything behind its plane: its backs are needed when a light,
     camera or vertex of any object (its own too) lies more than 1 mm behind the
     plane of one of its faces. Returns ({object name: reason}, [names skipped])."""
-    import numpy as np
     probes = []  # world points that light or see
     for ob in scene.objects:
         if ob.type in ('LIGHT', 'CAMERA') and not ob.hide_render:
             probes.append(tuple(ob.matrix_world.translation))
-    emitters = set()
-    for mat in bpy.data.materials:
-        node = principled(mat)
-        if node is not None and node.inputs["Emission Strength"].default_value > 0 and \
-                max(node.inputs["Emission"].default_value[:3]) > 0:
-            emitters.add(mat.name)
+    emitters = {mat.name for mat in bpy.data.materials if lb.emits(mat)}
     world_vertices = {}
     for ob in objects:
         me = ob.data
@@ -282,12 +276,8 @@ def lit_by_anything(scene, objects):
     for ob in scene.objects:
         if ob.type == 'LIGHT' and not ob.hide_render and ob.data.energy > 0:
             return True
-    for ob in objects:
-        for slot in ob.material_slots:
-            node = principled(slot.material)
-            if node is not None and node.inputs["Emission Strength"].default_value > 0 and \
-                    (node.inputs["Emission"].is_linked or max(node.inputs["Emission"].default_value[:3]) > 0):
-                return True
+    if any(lb.emits(slot.material) for ob in objects for slot in ob.material_slots):
+        return True
     world = scene.world
     if world is None:
         return False
@@ -299,15 +289,6 @@ def lit_by_anything(scene, objects):
             if strength.is_linked or color.is_linked or (strength.default_value > 0 and max(color.default_value[:3]) > 0):
                 return True
     return False
-
-
-def principled(material):
-    if material is None or not material.use_nodes:
-        return None
-    for node in material.node_tree.nodes:
-        if node.type == 'BSDF_PRINCIPLED':
-            return node
-    return None
 
 
 def complete_gltf(path, opts, blend_path, warnings, lit_back):
@@ -336,7 +317,7 @@ def complete_gltf(path, opts, blend_path, warnings, lit_back):
             used_ext.add("KHR_materials_diffuse_transmission")
             # Blender's exporter gives a transmitting material a specular 0.5 of
             # its own making; with Specular 0 in Blender there is none.
-            node = principled(blender_mat)
+            node = lb.principled_node(blender_mat)
             if node is not None and "Specular" in node.inputs and not node.inputs["Specular"].is_linked and \
                     node.inputs["Specular"].default_value == 0.0:
                 ext.pop("KHR_materials_specular", None)
@@ -395,7 +376,7 @@ def main():
     for ob in objects:
         for slot in ob.material_slots:
             m = slot.material
-            node = principled(m)
+            node = lb.principled_node(m)
             if m is not None and node is None:
                 warnings.append("material %s has no Principled BSDF: lumitex will see white" % m.name)
             elif node is not None and node.inputs["Metallic"].default_value >= 1.0:

@@ -192,8 +192,9 @@ def edge_key(e):
 class ObjectMap:
     """One object's mesh being refined, and the values baked on it."""
 
-    def __init__(self, ob, sides, max_edge, albedo):
+    def __init__(self, ob, sides, max_edge, albedo, tolerance):
         self.ob = ob
+        self.tolerance = tolerance          # display levels a midpoint may differ by
         self.sides = sides                  # (1,) or (1, -1): front, back
         self.albedo = albedo                # per material index, for the tone curve
         self.m = np.array(ob.matrix_world)
@@ -298,7 +299,8 @@ class ObjectMap:
         of its triangle's corners. The vertex values are the least-squares fit of
         the piecewise-linear map to all of them (weights: samples), which is the
         map closest to the light there, not only at its vertices, and averages the
-        noise of about three probes more per vertex. A vertex whose value has no
+        neighbouring probes' noise in (the median vertex gains 2-2.25x its samples
+        on the example rooms). A vertex whose value has no
         noise to speak of (standard error under 1e-3 of it: a direct light's
         shadow-free bake) keeps its own value. Returns {key: gain}, the factor by
         which the fit multiplies the samples behind each vertex; with `apply`,
@@ -352,7 +354,9 @@ class ObjectMap:
 
         wc = use * c[:, None]                            # (obs, 3): each corner's weight times c
         diag = n + scatter(wc * c[:, None])
-        gain = diag / n
+        gain = np.where(free, diag / n, 1.0)
+        if not apply:
+            return {key: float(gain[i]) for i, key in enumerate(keys)}
         x = p.copy()
         for _ in range(40):                              # Jacobi; diagonally dominant, so it converges
             pred = (x[idx] * use[:, :, None]).sum(axis=1) * c[:, None]   # each observation's prediction
@@ -360,10 +364,8 @@ class ObjectMap:
             other = pred[:, None, :] - c[:, None, None] * x[idx]
             rhs = n[:, None] * p + scatter(wc[:, :, None] * (val[:, None, :] - other))
             x = np.where(free[:, None], rhs / diag[:, None], p)
-        gain = np.where(free, gain, 1.0)
-        if apply:
-            for i, key in enumerate(keys):
-                self.known[key] = (np.maximum(x[i], 0.0), sig[i] / math.sqrt(gain[i]))
+        for i, key in enumerate(keys):
+            self.known[key] = (np.maximum(x[i], 0.0), sig[i] / math.sqrt(gain[i]))
         return {key: float(gain[i]) for i, key in enumerate(keys)}
 
     def face_albedo(self, f):
@@ -475,10 +477,7 @@ def material_albedo(ob):
     """Luminance of each material slot's base colour (1 where an image drives it)."""
     out = []
     for slot in ob.material_slots:
-        m = slot.material
-        node = None
-        if m is not None and m.use_nodes:
-            node = next((x for x in m.node_tree.nodes if x.type == 'BSDF_PRINCIPLED'), None)
+        node = lb.principled_node(slot.material)
         if node is None or node.inputs["Base Color"].is_linked:
             out.append(1.0)
         else:
@@ -503,13 +502,13 @@ def build(objects, back_names, opts):
     probe_mat = bpy.data.materials.new("lumitex_probe")
     maps = []
     for ob in objects:
-        om = ObjectMap(ob, (1, -1) if ob.name in back_names else (1,), opts["max_edge"], material_albedo(ob))
-        om.tolerance = opts["tolerance"]
+        om = ObjectMap(ob, (1, -1) if ob.name in back_names else (1,), opts["max_edge"], material_albedo(ob),
+                       opts["tolerance"])
         maps.append(om)
     lb.log("coarse meshes: %d triangles (max edge %.3g m)" % (sum(len(om.bm.faces) for om in maps), opts["max_edge"]))
     passes = []
     total = 0
-    refining = True
+    refining = opts["max_passes"] > 0   # 0: the coarse mesh's values only
     for pass_index in range(opts["max_passes"] + 2):
         probes = Probes()
         for i, om in enumerate(maps):
@@ -550,10 +549,14 @@ def build(objects, back_names, opts):
             refining = False  # one more pass bakes the new vertices' missing values, if any
     noise = reduce_noise(maps, opts, probe_mat, len(passes) + 1)
     total += noise["points"]
+    gains = []
     for om in maps:
-        om.pool(apply=True)
+        gains += om.pool(apply=True).values()
+    median_gain = float(np.median(gains)) if gains else 1.0
+    lb.log("probes pooled: the median vertex now stands on %.2fx its own samples" % median_gain)
     bpy.data.materials.remove(probe_mat)
     stats = {"passes": passes, "noise_passes": noise["passes"], "points_baked": total,
+             "median_pooling_gain": round(median_gain, 3),
              "seconds": round(time.time() - t0, 2),
              "objects": {om.ob.name: {"triangles": len(om.bm.faces), "points_baked": om.probes_baked,
                                       "sides": len(om.sides)} for om in maps}}

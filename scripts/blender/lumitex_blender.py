@@ -87,6 +87,15 @@ def principled_node(material):
     return next((x for x in material.node_tree.nodes if x.type == 'BSDF_PRINCIPLED'), None)
 
 
+def emits(material):
+    """Whether a material's Principled BSDF emits light (a strength and a colour,
+    or an image driving it)."""
+    node = principled_node(material)
+    if node is None or not node.inputs["Emission Strength"].default_value > 0:
+        return False
+    return node.inputs["Emission"].is_linked or max(node.inputs["Emission"].default_value[:3]) > 0
+
+
 def material_kd_ktd(material):
     """kd and ktd for lumitex (the paper's diffuse reflection and transmission):
     custom properties lumitex_kd / lumitex_ktd win; else Principled Transmission
@@ -141,7 +150,7 @@ def make_materials_lambertian():
         if not mat.use_nodes:
             continue
         nt = mat.node_tree
-        p = next((x for x in nt.nodes if x.type == 'BSDF_PRINCIPLED'), None)
+        p = principled_node(mat)
         out = next((x for x in nt.nodes if x.type == 'OUTPUT_MATERIAL' and x.is_active_output), None) \
             or next((x for x in nt.nodes if x.type == 'OUTPUT_MATERIAL'), None)
         if p is None or out is None:
