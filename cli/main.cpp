@@ -25,6 +25,9 @@ void handle_interrupts() {
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);  // before any worker thread exists
+  // A file-size limit (ulimit -f) makes write() fail with EFBIG instead of
+  // killing the process: the writers then report it and nothing is left behind.
+  std::signal(SIGXFSZ, SIG_IGN);
   std::thread([set] {
     int sig = 0;
     if (sigwait(&set, &sig) != 0) return;

@@ -159,7 +159,8 @@ ExportOutcome run_export(const ExportJob& job) {
   {
     std::ofstream f(dir.path_for(report_name), std::ios::binary);
     f << report_to_json(baked, settings, files);
-    if (!f) return fail(JobFailure::Output, Status::error(job.output_dir + "/" + report_name + ": cannot write"));
+    Status w = closed(f, job.output_dir + "/" + report_name);
+    if (!w.ok()) return fail(JobFailure::Output, w);
   }
   Status c = dir.commit(scene.input_files);
   if (!c.ok()) return fail(JobFailure::Output, c);

@@ -1,5 +1,9 @@
 #include "formats/glb_builder.h"
 
+#include "formats/uri.h"
+
+#include "formats/output_dir.h"
+
 #include <algorithm>
 #include <cstring>
 #include <fstream>
@@ -82,19 +86,18 @@ Status GltfBuilder::write_glb(const std::string& path) const {
     u32(0x004E4942);  // "BIN\0"
     f.write(reinterpret_cast<const char*>(bin.data()), bin.size());
   }
-  if (!f) return Status::error(path + ": cannot write");
-  return Status();
+  return closed(f, path);
 }
 
 Status GltfBuilder::write_gltf(const std::string& path, const std::string& bin_path, const std::string& bin_name) const {
   ordered_json j = j_;
-  j["buffers"] = ordered_json::array({{{"byteLength", bin_.size()}, {"uri", bin_name}}});
+  j["buffers"] = ordered_json::array({{{"byteLength", bin_.size()}, {"uri", uri_encode(bin_name)}}});
   std::ofstream f(path, std::ios::binary);
   f << j.dump(1) << "\n";
+  LUMITEX_RETURN_IF_ERROR(closed(f, path));
   std::ofstream b(bin_path, std::ios::binary);
   b.write(reinterpret_cast<const char*>(bin_.data()), bin_.size());
-  if (!f || !b) return Status::error(path + ": cannot write");
-  return Status();
+  return closed(b, bin_path);
 }
 
 }  // namespace lumitex

@@ -2,6 +2,9 @@
 
 #include "formats/tinygltf.h"
 
+#include <draco/compression/decode.h>
+#include <draco/mesh/mesh.h>
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -16,6 +19,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include "formats/image_io.h"
+#include "formats/uri.h"
 
 namespace lumitex {
 
@@ -62,54 +66,198 @@ struct Reader {
     return o.str();
   }
 
-  // Reads an accessor into doubles, `ncomp` per element, checking it against its buffer.
+  // The bytes [offset, offset + length) of buffer view `view`, checked against
+  // its buffer and the view rules of glTF 2.0 (3.6.2: byteStride 4..252, a
+  // multiple of 4; byteLength at least 1).
+  Status view_bytes(int view, const std::string& what, const unsigned char** data, size_t* length, size_t* stride) {
+    if (view < 0 || view >= int(model.bufferViews.size()))
+      return Status::error(what + " names buffer view " + std::to_string(view) + ", which does not exist");
+    const tinygltf::BufferView& bv = model.bufferViews[view];
+    std::string vw = what + "'s buffer view " + std::to_string(view);
+    if (bv.buffer < 0 || bv.buffer >= int(model.buffers.size())) return Status::error(vw + " names no buffer");
+    const std::vector<unsigned char>& buf = model.buffers[bv.buffer].data;
+    if (bv.byteLength < 1) return Status::error(vw + " has byteLength 0 (glTF requires at least 1)");
+    if (bv.byteOffset > buf.size() || bv.byteLength > buf.size() - bv.byteOffset)
+      return Status::error(vw + " reaches past the end of its buffer");
+    if (bv.byteStride != 0 && (bv.byteStride < 4 || bv.byteStride > 252 || bv.byteStride % 4 != 0))
+      return Status::error(vw + " has byteStride " + std::to_string(bv.byteStride) +
+                           " (glTF allows 4 to 252, a multiple of 4)");
+    *data = buf.data() + bv.byteOffset;
+    *length = bv.byteLength;
+    if (stride) *stride = bv.byteStride;
+    return Status();
+  }
+
+  static bool valid_component_type(int ct) {
+    return ct == TINYGLTF_COMPONENT_TYPE_BYTE || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+           ct == TINYGLTF_COMPONENT_TYPE_SHORT || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
+           ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT || ct == TINYGLTF_COMPONENT_TYPE_FLOAT;
+  }
+
+  static double component(const unsigned char* p, int type, bool normalized) {
+    switch (type) {
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); return f; }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? *p / 255.0 : *p;
+      case TINYGLTF_COMPONENT_TYPE_BYTE: { int8_t b; std::memcpy(&b, p, 1); return normalized ? std::max(b / 127.0, -1.0) : b; }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t v; std::memcpy(&v, p, 2); return normalized ? v / 65535.0 : v; }
+      case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t v; std::memcpy(&v, p, 2); return normalized ? std::max(v / 32767.0, -1.0) : v; }
+      default: { uint32_t v; std::memcpy(&v, p, 4); return v; }  // UNSIGNED_INT
+    }
+  }
+
+  // Reads an accessor into doubles, `ncomp` per element, checking it against its
+  // buffer and glTF 2.0's accessor rules (3.6.2): a component type glTF allows,
+  // count at least 1, normalized only on 8- and 16-bit integers, offsets aligned
+  // to the component size, elements no wider than the stride; sparse accessors
+  // with strictly increasing indices inside the count.
   Status read_accessor(int index, const std::string& where, const std::string& what, int want_type,
                        std::vector<double>* out, bool* is_float = nullptr) {
     if (index < 0 || index >= int(model.accessors.size()))
       return Status::error(where + ": " + what + " names accessor " + std::to_string(index) + ", which does not exist");
     const tinygltf::Accessor& acc = model.accessors[index];
+    const std::string aw = where + ": " + what + " (accessor " + std::to_string(index) + ")";
     int ncomp = tinygltf::GetNumComponentsInType(acc.type);
     if (want_type >= 0 && acc.type != want_type)
       return Status::error(where + ": " + what + " has accessor type with " + std::to_string(ncomp) +
                            " components, expected " + std::to_string(tinygltf::GetNumComponentsInType(want_type)));
-    if (acc.sparse.isSparse) return Status::error(where + ": " + what + " uses a sparse accessor, which lumitex does not read");
+    if (!valid_component_type(acc.componentType))
+      return Status::error(aw + " has component type " + std::to_string(acc.componentType) +
+                           ", which glTF 2.0 does not allow (5120-5123, 5125, 5126)");
     int csize = tinygltf::GetComponentSizeInBytes(acc.componentType);
     if (ncomp <= 0 || csize <= 0) return Status::error(where + ": " + what + " has an invalid component type");
+    if (acc.normalized && (acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                           acc.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
+      return Status::error(aw + " is normalized with a float or 32-bit component type; glTF allows that for 8- and 16-bit integers only");
+    if (acc.count == 0) return Status::error(aw + " has count 0 (glTF requires at least 1)");
     if (is_float) *is_float = acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
     out->assign(acc.count * size_t(ncomp), 0.0);
-    if (acc.count == 0) return Status();
-    if (acc.bufferView < 0 || acc.bufferView >= int(model.bufferViews.size()))
+    const size_t elem = size_t(ncomp) * csize;
+    if (acc.bufferView >= 0) {
+      const unsigned char* data;
+      size_t length, stride;
+      LUMITEX_RETURN_IF_ERROR(view_bytes(acc.bufferView, aw, &data, &length, &stride));
+      const tinygltf::BufferView& bv = model.bufferViews[acc.bufferView];
+      if (acc.byteOffset % csize != 0 || (bv.byteOffset + acc.byteOffset) % csize != 0)
+        return Status::error(aw + " starts at byte " + std::to_string(bv.byteOffset + acc.byteOffset) +
+                             ", not a multiple of its component size " + std::to_string(csize));
+      if (stride != 0 && stride < elem)
+        return Status::error(aw + "'s buffer view has byteStride " + std::to_string(stride) + ", less than an element's " +
+                             std::to_string(elem) + " bytes");
+      if (stride == 0) stride = elem;
+      // Checked in this order so that absurd counts cannot overflow.
+      if (acc.byteOffset > length || acc.count > (length - acc.byteOffset) / stride + 1 ||
+          acc.byteOffset + stride * (acc.count - 1) + elem > length)
+        return Status::error(where + ": " + what + " (accessor " + std::to_string(index) + ", " + std::to_string(acc.count) +
+                             " elements) reaches past the end of its buffer");
+      const unsigned char* base = data + acc.byteOffset;
+      for (size_t i = 0; i < acc.count; ++i)
+        for (int c = 0; c < ncomp; ++c)
+          (*out)[i * ncomp + c] = component(base + i * stride + size_t(c) * csize, acc.componentType, acc.normalized);
+    } else if (!acc.sparse.isSparse) {
       return Status::error(where + ": " + what + " has no buffer view");
-    const tinygltf::BufferView& bv = model.bufferViews[acc.bufferView];
-    if (bv.buffer < 0 || bv.buffer >= int(model.buffers.size())) return Status::error(where + ": " + what + "'s buffer view names no buffer");
-    const std::vector<unsigned char>& buf = model.buffers[bv.buffer].data;
-    size_t elem = size_t(ncomp) * csize;
-    size_t stride = bv.byteStride ? bv.byteStride : elem;
-    size_t begin = bv.byteOffset + acc.byteOffset;
-    // Checked in this order so that absurd counts cannot overflow.
-    if (bv.byteOffset + bv.byteLength > buf.size() || acc.byteOffset > bv.byteLength ||
-        acc.count > (bv.byteLength - acc.byteOffset) / stride + 1 ||
-        acc.byteOffset + stride * (acc.count - 1) + elem > bv.byteLength)
-      return Status::error(where + ": " + what + " (accessor " + std::to_string(index) + ", " + std::to_string(acc.count) +
-                           " elements) reaches past the end of its buffer");
-    const unsigned char* base = buf.data() + begin;
-    for (size_t i = 0; i < acc.count; ++i)
-      for (int c = 0; c < ncomp; ++c) {
-        const unsigned char* p = base + i * stride + size_t(c) * csize;
-        double v = 0;
-        switch (acc.componentType) {
-          case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); v = f; break; }
-          case TINYGLTF_COMPONENT_TYPE_DOUBLE: { double d; std::memcpy(&d, p, 8); v = d; break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *p; if (acc.normalized) v /= 255.0; break;
-          case TINYGLTF_COMPONENT_TYPE_BYTE: { int8_t b; std::memcpy(&b, p, 1); v = b; if (acc.normalized) v = std::max(v / 127.0, -1.0); break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t s; std::memcpy(&s, p, 2); v = s; if (acc.normalized) v /= 65535.0; break; }
-          case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t s; std::memcpy(&s, p, 2); v = s; if (acc.normalized) v = std::max(v / 32767.0, -1.0); break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t u; std::memcpy(&u, p, 4); v = u; break; }
-          case TINYGLTF_COMPONENT_TYPE_INT: { int32_t u; std::memcpy(&u, p, 4); v = u; break; }
-          default: return Status::error(where + ": " + what + " has an unknown component type");
-        }
-        (*out)[i * ncomp + c] = v;
+    }
+    if (acc.sparse.isSparse) {
+      // glTF 3.6.2.3: `count` indices (unsigned, strictly increasing, below the
+      // accessor's count) and as many values replace the base's elements.
+      const auto& sp = acc.sparse;
+      const std::string sw = aw + "'s sparse substitution";
+      if (sp.count < 1 || size_t(sp.count) > acc.count)
+        return Status::error(sw + " has count " + std::to_string(sp.count) + " (glTF allows 1 to the accessor's count " +
+                             std::to_string(acc.count) + ")");
+      const int ict = sp.indices.componentType;
+      if (ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+          ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+        return Status::error(sw + "'s indices must be unsigned integers");
+      const size_t isize = size_t(tinygltf::GetComponentSizeInBytes(ict));
+      const unsigned char *idata, *vdata;
+      size_t ilen, vlen, istride, vstride;
+      LUMITEX_RETURN_IF_ERROR(view_bytes(sp.indices.bufferView, sw + "'s indices", &idata, &ilen, &istride));
+      LUMITEX_RETURN_IF_ERROR(view_bytes(sp.values.bufferView, sw + "'s values", &vdata, &vlen, &vstride));
+      if (istride != 0 || vstride != 0) return Status::error(sw + "'s buffer views must not have a byteStride");
+      const size_t n = size_t(sp.count);
+      if (size_t(sp.indices.byteOffset) % isize != 0 || size_t(sp.values.byteOffset) % size_t(csize) != 0)
+        return Status::error(sw + " starts at an offset that is not a multiple of its component size");
+      if (size_t(sp.indices.byteOffset) > ilen || n > (ilen - sp.indices.byteOffset) / isize ||
+          size_t(sp.values.byteOffset) > vlen || n > (vlen - sp.values.byteOffset) / elem)
+        return Status::error(sw + " (" + std::to_string(n) + " elements) reaches past the end of its buffer view");
+      double previous = -1.0;
+      for (size_t k = 0; k < n; ++k) {
+        double at = component(idata + sp.indices.byteOffset + k * isize, ict, false);
+        if (!(at > previous) || at >= double(acc.count))
+          return Status::error(sw + ": index " + std::to_string(uint64_t(at)) + " at position " + std::to_string(k) +
+                               (at >= double(acc.count) ? " is not below the accessor's count" : " does not increase"));
+        previous = at;
+        for (int c = 0; c < ncomp; ++c)
+          (*out)[size_t(at) * ncomp + c] =
+              component(vdata + sp.values.byteOffset + k * elem + size_t(c) * csize, acc.componentType, acc.normalized);
       }
+    }
+    return Status();
+  }
+
+  // A primitive's KHR_draco_mesh_compression data, decoded (by Draco itself, not
+  // by tinygltf: see formats/tinygltf.h); `ids` maps attribute names to Draco's
+  // unique ids.
+  struct DracoData {
+    std::unique_ptr<draco::Mesh> mesh;
+    std::map<std::string, int> ids;
+  };
+
+  Status decode_draco(const tinygltf::Value& ext, const std::string& where, DracoData* d) {
+    const std::string dw = where + ": KHR_draco_mesh_compression";
+    if (!ext.IsObject() || !ext.Has("bufferView") || !ext.Get("bufferView").IsInt() || !ext.Has("attributes") ||
+        !ext.Get("attributes").IsObject())
+      return Status::error(dw + " needs a bufferView and an attributes object");
+    const tinygltf::Value& attrs = ext.Get("attributes");
+    for (const std::string& key : attrs.Keys()) {
+      const tinygltf::Value& id = attrs.Get(key);
+      if (!id.IsInt() || id.Get<int>() < 0) return Status::error(dw + " attribute " + key + " is not a Draco attribute id");
+      d->ids[key] = id.Get<int>();
+    }
+    const unsigned char* data;
+    size_t length;
+    LUMITEX_RETURN_IF_ERROR(view_bytes(ext.Get("bufferView").Get<int>(), dw, &data, &length, nullptr));
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(data), length);
+    draco::Decoder decoder;
+    auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+    if (!decoded.ok()) return Status::error(dw + " data does not decode: " + decoded.status().error_msg_string());
+    d->mesh = std::move(decoded).value();
+    if (!d->mesh || d->mesh->num_faces() == 0) return Status::error(dw + " data decodes to no triangles");
+    return Status();
+  }
+
+  // An attribute from the decoded Draco mesh, in the shape its accessor declares
+  // (which must agree with what was decoded).
+  Status read_draco(const DracoData& d, int index, const std::string& where, const std::string& what, int want_type,
+                    std::vector<double>* out, bool* is_float) {
+    if (index < 0 || index >= int(model.accessors.size()))
+      return Status::error(where + ": " + what + " names accessor " + std::to_string(index) + ", which does not exist");
+    const tinygltf::Accessor& acc = model.accessors[index];
+    const std::string dw = where + ": KHR_draco_mesh_compression " + what;
+    const int ncomp = tinygltf::GetNumComponentsInType(acc.type);
+    if (want_type >= 0 && acc.type != want_type)
+      return Status::error(where + ": " + what + " has accessor type with " + std::to_string(ncomp) +
+                           " components, expected " + std::to_string(tinygltf::GetNumComponentsInType(want_type)));
+    if (acc.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
+      return Status::error(dw + ": lumitex reads Draco-compressed attributes declared FLOAT only");
+    const draco::PointAttribute* pa = d.mesh->GetAttributeByUniqueId(uint32_t(d.ids.at(what)));
+    if (!pa) return Status::error(dw + " names Draco attribute id " + std::to_string(d.ids.at(what)) + ", which the data does not have");
+    if (pa->num_components() != ncomp)
+      return Status::error(dw + " decodes to " + std::to_string(int(pa->num_components())) + " components, its accessor declares " +
+                           std::to_string(ncomp));
+    const size_t n = d.mesh->num_points();
+    if (acc.count != n)
+      return Status::error(dw + "'s accessor declares " + std::to_string(acc.count) + " vertices, the data decodes to " +
+                           std::to_string(n));
+    if (is_float) *is_float = true;
+    out->assign(n * size_t(ncomp), 0.0);
+    std::vector<double> v(static_cast<size_t>(ncomp), 0.0);
+    for (size_t i = 0; i < n; ++i) {
+      if (!pa->ConvertValue<double>(pa->mapped_index(draco::PointIndex(uint32_t(i))), int8_t(ncomp), v.data()))
+        return Status::error(dw + ": vertex " + std::to_string(i) + " does not convert to numbers");
+      for (int c = 0; c < ncomp; ++c) (*out)[i * ncomp + c] = v[size_t(c)];
+    }
     return Status();
   }
 
@@ -130,13 +278,36 @@ struct Reader {
       return Status::error(where + ": texture " + std::to_string(gltf_texture) + " has no image");
     const tinygltf::Image& img = model.images[source];
     std::string name = img.uri.empty() ? (img.name.empty() ? "image " + std::to_string(source) : img.name) : img.uri;
+    // glTF 3.8.3: an image has a uri or a bufferView (with a mimeType), not both.
+    const std::string iw = path + ": image '" + name + "' (" + std::to_string(source) + ")";
+    if (img.bufferView >= 0 && !img.uri.empty()) return Status::error(iw + " has both a uri and a bufferView");
+    if (img.bufferView >= 0 && img.mimeType.empty()) return Status::error(iw + " is in a bufferView without a mimeType");
+    if (!img.mimeType.empty() && img.mimeType != "image/png" && img.mimeType != "image/jpeg" &&
+        !(img.mimeType == "image/webp" && opt.shown_output))
+      return Status::error(iw + " has mimeType '" + img.mimeType + "'; glTF 2.0 allows image/png and image/jpeg");
+    if (t.sampler >= int(model.samplers.size()))
+      return Status::error(where + ": texture " + std::to_string(gltf_texture) + " names sampler " + std::to_string(t.sampler) +
+                           ", which does not exist");
+    if (t.sampler >= 0) {
+      const tinygltf::Sampler& sm = model.samplers[t.sampler];
+      const std::string sw = path + ": sampler " + std::to_string(t.sampler);
+      for (int w : {sm.wrapS, sm.wrapT})
+        if (w != TINYGLTF_TEXTURE_WRAP_REPEAT && w != TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE && w != TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT)
+          return Status::error(sw + " has wrap mode " + std::to_string(w) + " (glTF allows 33071, 33648, 10497)");
+      if (sm.magFilter != -1 && sm.magFilter != TINYGLTF_TEXTURE_FILTER_NEAREST && sm.magFilter != TINYGLTF_TEXTURE_FILTER_LINEAR)
+        return Status::error(sw + " has magFilter " + std::to_string(sm.magFilter) + " (glTF allows 9728, 9729)");
+      if (sm.minFilter != -1 && (sm.minFilter < TINYGLTF_TEXTURE_FILTER_NEAREST ||
+                                 (sm.minFilter > TINYGLTF_TEXTURE_FILTER_LINEAR && sm.minFilter < TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST) ||
+                                 sm.minFilter > TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR))
+        return Status::error(sw + " has minFilter " + std::to_string(sm.minFilter) + " (glTF allows 9728, 9729, 9984-9987)");
+    }
     if (img.image.empty()) return Status::error(path + ": image '" + name + "' is missing or empty");
     StatusOr<TextureLevel> lv = decode_image(name, img.image, srgb, max_memory);
     if (!lv.ok()) return Status::error(path + ": " + lv.status().message());
     Texture tex;
     tex.name = name;
     tex.levels.push_back(lv.take());
-    if (t.sampler >= 0 && t.sampler < int(model.samplers.size())) {
+    if (t.sampler >= 0) {
       auto wrap = [](int w) {
         return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE ? Wrap::ClampToEdge
              : w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT ? Wrap::MirroredRepeat : Wrap::Repeat;
@@ -197,6 +368,11 @@ struct Reader {
     auto es = g.extensions.find("KHR_materials_emissive_strength");
     if (es != g.extensions.end() && es->second.Has("emissiveStrength"))
       strength = es->second.Get("emissiveStrength").GetNumberAsDouble();
+    for (int c = 0; c < 3; ++c)
+      if (!(pbr.baseColorFactor[c] >= 0.0 && pbr.baseColorFactor[c] <= 1.0) ||
+          !(g.emissiveFactor[c] >= 0.0 && g.emissiveFactor[c] <= 1.0))
+        return Status::error(where + ": baseColorFactor and emissiveFactor components must lie in [0, 1] (glTF 2.0; "
+                             "brighter emission goes through KHR_materials_emissive_strength)");
     for (int c = 0; c < 3; ++c) m->self_lum_nits[c] = float(g.emissiveFactor[c] * strength);
     LUMITEX_RETURN_IF_ERROR(texture_info(g.emissiveTexture.index, g.emissiveTexture.texCoord, true,
                                          where + " emissiveTexture", &m->self_lum_texture));
@@ -225,12 +401,42 @@ struct Reader {
     if (a_pos < 0) return Status::error(where + ": no POSITION attribute");
     if (a_front < 0 && !opt.shown_output)
       return Status::error(where + ": no _ILLUMINANCE_FRONT attribute (lux per vertex; see docs/USAGE.md)");
+    DracoData draco;
+    auto draco_ext = gp.extensions.find("KHR_draco_mesh_compression");
+    if (draco_ext != gp.extensions.end()) {
+      if (gp.mode != TINYGLTF_MODE_TRIANGLES && gp.mode != -1)
+        return Status::error(where + ": KHR_draco_mesh_compression on a primitive that is not a triangle list");
+      LUMITEX_RETURN_IF_ERROR(decode_draco(draco_ext->second, where, &draco));
+      for (const auto& [name, id] : draco.ids)
+        if (!gp.attributes.count(name))
+          return Status::error(where + ": KHR_draco_mesh_compression names attribute " + name + ", which the primitive does not have");
+    }
+    // Every attribute through one door: Draco's data where the extension names
+    // it, else the accessor's buffer view.
+    auto read = [&](int index, const char* what, int want_type, std::vector<double>* out, bool* is_float_out) -> Status {
+      if (draco.mesh && draco.ids.count(what)) return read_draco(draco, index, where, what, want_type, out, is_float_out);
+      return read_accessor(index, where, what, want_type, out, is_float_out);
+    };
+    // glTF 3.7.2.1: POSITION is FLOAT (integer positions need KHR_mesh_quantization);
+    // TEXCOORD_n and COLOR_0 are FLOAT or normalized unsigned 8/16-bit integers.
+    auto float_or_normalized = [&](int index, const char* what) -> Status {
+      if (index < 0 || index >= int(model.accessors.size())) return Status();
+      const tinygltf::Accessor& a = model.accessors[index];
+      if (a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) return Status();
+      if (a.normalized && (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                           a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT))
+        return Status();
+      return Status::error(where + ": " + what + " must be FLOAT or normalized UNSIGNED_BYTE / UNSIGNED_SHORT (glTF 2.0)");
+    };
     std::vector<double> pos, front, back, uv0, uv1, col0;
     bool is_float = false;
-    LUMITEX_RETURN_IF_ERROR(read_accessor(a_pos, where, "POSITION", TINYGLTF_TYPE_VEC3, &pos));
+    LUMITEX_RETURN_IF_ERROR(read(a_pos, "POSITION", TINYGLTF_TYPE_VEC3, &pos, &is_float));
+    if (!is_float)
+      return Status::error(where + ": POSITION must be VEC3 FLOAT (integer positions need KHR_mesh_quantization, "
+                           "which lumitex does not read)");
     size_t n = pos.size() / 3;
     if (a_front >= 0) {
-      LUMITEX_RETURN_IF_ERROR(read_accessor(a_front, where, "_ILLUMINANCE_FRONT", TINYGLTF_TYPE_VEC3, &front, &is_float));
+      LUMITEX_RETURN_IF_ERROR(read(a_front, "_ILLUMINANCE_FRONT", TINYGLTF_TYPE_VEC3, &front, &is_float));
       if (!is_float) return Status::error(where + ": _ILLUMINANCE_FRONT must be VEC3 FLOAT");
     } else {
       front.assign(pos.size(), 0.0);
@@ -239,7 +445,8 @@ struct Reader {
       const int ac = attr("COLOR_0");
       const int type = model.accessors[ac].type;
       if (type != TINYGLTF_TYPE_VEC3 && type != TINYGLTF_TYPE_VEC4) return Status::error(where + ": COLOR_0 must be VEC3 or VEC4");
-      LUMITEX_RETURN_IF_ERROR(read_accessor(ac, where, "COLOR_0", type, &col0));
+      LUMITEX_RETURN_IF_ERROR(float_or_normalized(ac, "COLOR_0"));
+      LUMITEX_RETURN_IF_ERROR(read(ac, "COLOR_0", type, &col0, nullptr));
       const size_t nc = type == TINYGLTF_TYPE_VEC3 ? 3 : 4;
       if (col0.size() / nc != n) return Status::error(where + ": COLOR_0 and POSITION differ in count");
       std::vector<double> rgb;
@@ -249,7 +456,7 @@ struct Reader {
     }
     if (front.size() != pos.size()) return Status::error(where + ": _ILLUMINANCE_FRONT has " + std::to_string(front.size() / 3) + " elements, POSITION " + std::to_string(n));
     if (a_back >= 0) {
-      LUMITEX_RETURN_IF_ERROR(read_accessor(a_back, where, "_ILLUMINANCE_BACK", TINYGLTF_TYPE_VEC3, &back, &is_float));
+      LUMITEX_RETURN_IF_ERROR(read(a_back, "_ILLUMINANCE_BACK", TINYGLTF_TYPE_VEC3, &back, &is_float));
       if (!is_float) return Status::error(where + ": _ILLUMINANCE_BACK must be VEC3 FLOAT");
       if (back.size() != pos.size()) return Status::error(where + ": _ILLUMINANCE_BACK has " + std::to_string(back.size() / 3) + " elements, POSITION " + std::to_string(n));
     }
@@ -257,28 +464,72 @@ struct Reader {
     for (int side = 0; side < 2 && !opt.shown_output; ++side) {
       const char* name = side ? "_ILLUMINANCE_BACK_SIGMA" : "_ILLUMINANCE_FRONT_SIGMA";
       if (attr(name) < 0) continue;
-      LUMITEX_RETURN_IF_ERROR(read_accessor(attr(name), where, name, TINYGLTF_TYPE_VEC3, &sigma[side], &is_float));
+      LUMITEX_RETURN_IF_ERROR(read(attr(name), name, TINYGLTF_TYPE_VEC3, &sigma[side], &is_float));
       if (!is_float) return Status::error(where + ": " + name + " must be VEC3 FLOAT");
       if (sigma[side].size() != pos.size())
         return Status::error(where + ": " + name + " has " + std::to_string(sigma[side].size() / 3) + " elements, POSITION " + std::to_string(n));
     }
     if (attr("TEXCOORD_0") >= 0) {
-      LUMITEX_RETURN_IF_ERROR(read_accessor(attr("TEXCOORD_0"), where, "TEXCOORD_0", TINYGLTF_TYPE_VEC2, &uv0));
+      LUMITEX_RETURN_IF_ERROR(float_or_normalized(attr("TEXCOORD_0"), "TEXCOORD_0"));
+      LUMITEX_RETURN_IF_ERROR(read(attr("TEXCOORD_0"), "TEXCOORD_0", TINYGLTF_TYPE_VEC2, &uv0, nullptr));
       if (uv0.size() / 2 != n) return Status::error(where + ": TEXCOORD_0 and POSITION differ in count");
     }
     if (attr("TEXCOORD_1") >= 0) {
-      LUMITEX_RETURN_IF_ERROR(read_accessor(attr("TEXCOORD_1"), where, "TEXCOORD_1", TINYGLTF_TYPE_VEC2, &uv1));
+      LUMITEX_RETURN_IF_ERROR(float_or_normalized(attr("TEXCOORD_1"), "TEXCOORD_1"));
+      LUMITEX_RETURN_IF_ERROR(read(attr("TEXCOORD_1"), "TEXCOORD_1", TINYGLTF_TYPE_VEC2, &uv1, nullptr));
       if (uv1.size() / 2 != n) return Status::error(where + ": TEXCOORD_1 and POSITION differ in count");
     }
     std::vector<uint32_t> idx;
-    if (gp.indices >= 0) {
+    if (draco.mesh) {
+      // The triangles are Draco's; the indices accessor (if any; see
+      // move_draco_indices) must agree.
+      const size_t nf = draco.mesh->num_faces();
+      const tinygltf::Value& ext = draco_ext->second;
+      const int indices = ext.Has("lumitex_indices") && ext.Get("lumitex_indices").IsInt()
+                              ? ext.Get("lumitex_indices").Get<int>() : gp.indices;
+      if (indices >= 0) {
+        if (indices >= int(model.accessors.size()))
+          return Status::error(where + ": indices names accessor " + std::to_string(indices) + ", which does not exist");
+        const tinygltf::Accessor& ia = model.accessors[indices];
+        if (ia.count != 3 * nf)
+          return Status::error(where + ": KHR_draco_mesh_compression indices accessor declares " + std::to_string(ia.count) +
+                               " indices, the data decodes to " + std::to_string(3 * nf));
+        const double most = ia.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ? 255.0
+                          : ia.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 65535.0
+                          : ia.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT ? 4294967295.0 : -1.0;
+        if (most < 0) return Status::error(where + ": indices must be unsigned integers");
+        if (double(n) > most)
+          return Status::error(where + ": KHR_draco_mesh_compression: " + std::to_string(n) +
+                               " vertices cannot be indexed by the indices accessor's component type");
+      }
+      idx.reserve(3 * nf);
+      for (draco::FaceIndex f(0); f < uint32_t(nf); ++f)
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t v = draco.mesh->face(f)[k].value();
+          if (v >= n) return Status::error(where + ": KHR_draco_mesh_compression data has a vertex index out of range");
+          idx.push_back(v);
+        }
+    } else if (gp.indices >= 0) {
       std::vector<double> raw;
       LUMITEX_RETURN_IF_ERROR(read_accessor(gp.indices, where, "indices", TINYGLTF_TYPE_SCALAR, &raw));
-      int ct = model.accessors[gp.indices].componentType;
+      const tinygltf::Accessor& ia = model.accessors[gp.indices];
+      int ct = ia.componentType;
       if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
         return Status::error(where + ": indices must be unsigned integers");
+      if (ia.normalized) return Status::error(where + ": indices must not be normalized");
+      if (ia.bufferView >= 0 && model.bufferViews[ia.bufferView].byteStride != 0)
+        return Status::error(where + ": the indices' buffer view has a byteStride, which glTF forbids for indices");
+      // glTF 3.7.2.1: the largest value of the type (primitive restart) must not be an index.
+      const double restart = ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ? 255.0
+                           : ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 65535.0 : 4294967295.0;
       idx.reserve(raw.size());
       for (size_t i = 0; i < raw.size(); ++i) {
+        if (raw[i] == restart) {
+          std::ostringstream o;
+          o << where << ": index " << uint64_t(raw[i]) << " at position " << i
+            << " is the primitive-restart value of its type, which glTF forbids";
+          return Status::error(o.str());
+        }
         if (raw[i] >= double(n)) {
           std::ostringstream o;
           o << where << ": index " << uint64_t(raw[i]) << " at position " << i << " is out of range (" << n << " vertices)";
@@ -356,9 +607,33 @@ struct Reader {
     if (on_path.count(node)) return Status::error(path + ": node " + std::to_string(node) + " is its own ancestor");
     on_path.insert(node);
     const tinygltf::Node& n = model.nodes[node];
+    const std::string nw = path + ": node '" + n.name + "' (" + std::to_string(node) + ")";
+    // glTF 3.5.2: a matrix or TRS, not both; the matrix an affine one; the rotation a unit quaternion.
+    if (n.matrix.size() == 16 && (!n.translation.empty() || !n.rotation.empty() || !n.scale.empty()))
+      return Status::error(nw + " has both a matrix and translation / rotation / scale");
+    if (n.matrix.size() == 16 && (n.matrix[3] != 0.0 || n.matrix[7] != 0.0 || n.matrix[11] != 0.0 || n.matrix[15] != 1.0))
+      return Status::error(nw + "'s matrix is not an affine transform (its last row must be 0 0 0 1)");
+    if (n.rotation.size() == 4) {
+      double len = std::sqrt(n.rotation[0] * n.rotation[0] + n.rotation[1] * n.rotation[1] + n.rotation[2] * n.rotation[2] +
+                             n.rotation[3] * n.rotation[3]);
+      if (!(std::fabs(len - 1.0) <= 1e-5))
+        return Status::error(nw + "'s rotation is not a unit quaternion (length " + std::to_string(len) + ")");
+    }
     glm::dmat4 world = parent * local_matrix(n);
     if (n.mesh >= 0) {
       if (n.mesh >= int(model.meshes.size())) return Status::error(path + ": node '" + n.name + "' names mesh " + std::to_string(n.mesh) + ", which does not exist");
+      const tinygltf::Mesh& gm = model.meshes[n.mesh];
+      if (gm.primitives.empty())
+        return Status::error(path + ": mesh '" + gm.name + "' (" + std::to_string(n.mesh) + ") has no primitives (glTF requires one)");
+      if (n.skin >= 0)
+        return Status::error(nw + " draws its mesh skinned; lumitex bakes static geometry (apply the pose before exporting)");
+      const std::vector<double>& weights = !n.weights.empty() ? n.weights : gm.weights;
+      bool morphed = false;
+      for (const auto& p : gm.primitives) morphed = morphed || !p.targets.empty();
+      for (double w : weights)
+        if (morphed && w != 0.0)
+          return Status::error(nw + " shows its mesh with morph-target weights that are not zero; lumitex bakes the "
+                               "mesh as it is stored (apply the shape keys before exporting)");
       if (mesh_users[n.mesh] >= 0)
         return Status::error(path + ": mesh '" + model.meshes[n.mesh].name + "' (" + std::to_string(n.mesh) + ") is used by nodes " +
                              std::to_string(mesh_users[n.mesh]) + " and " + std::to_string(node) +
@@ -453,6 +728,17 @@ Status check_declarations(const std::string& path, const std::string& text, int6
         return Status::error(where + "'s buffer view reaches past the end of its buffer");
     }
   }
+  // glTF 3.5.2: a node has a matrix or translation / rotation / scale, not both
+  // (tinygltf keeps one of them without a word).
+  if (j.contains("nodes") && j["nodes"].is_array())
+    for (size_t i = 0; i < j["nodes"].size(); ++i) {
+      const nlohmann::json& n = j["nodes"][i];
+      if (n.is_object() && n.contains("matrix") && (n.contains("translation") || n.contains("rotation") || n.contains("scale"))) {
+        std::string name = n.contains("name") && n["name"].is_string() ? n["name"].get<std::string>() : std::string();
+        return Status::error(path + ": node '" + name + "' (" + std::to_string(i) +
+                             ") has both a matrix and translation / rotation / scale");
+      }
+    }
   for (const char* array : {"buffers", "images"}) {
     if (!j.contains(array) || !j[array].is_array()) continue;
     for (size_t i = 0; i < j[array].size(); ++i) {
@@ -460,6 +746,7 @@ Status check_declarations(const std::string& path, const std::string& text, int6
       if (!e.is_object() || !e.contains("uri") || !e["uri"].is_string()) continue;
       std::string uri = e["uri"];
       if (uri.rfind("data:", 0) == 0 || opt.allow_outside_uris) continue;
+      uri = uri_decode(uri);  // what is opened: "%2e%2e/" leaves the folder as "../" does
       std::string where = path + ": " + array + "[" + std::to_string(i) + "] uri '" + uri + "'";
       if (uri.find("://") != std::string::npos)
         return Status::error(where + " is a URL; lumitex reads local files only");
@@ -496,6 +783,62 @@ Status check_declarations(const std::string& path, const std::string& text, int6
   return Status();
 }
 
+// tinygltf 2.7 without its own Draco decoding refuses an indices accessor with
+// no buffer view, which is what a KHR_draco_mesh_compression primitive has. The
+// JSON handed to tinygltf therefore carries such a primitive's indices inside
+// the extension ("lumitex_indices"), where read_primitive finds them. Returns
+// false (and leaves `out` alone) when nothing needs moving.
+bool move_draco_indices(const uint8_t* d, size_t n, std::vector<uint8_t>* out) {
+  const bool glb = n >= 20 && std::memcmp(d, "glTF", 4) == 0;
+  nlohmann::json j = nlohmann::json::parse(json_text(d, n), nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("meshes") || !j["meshes"].is_array()) return false;
+  bool moved = false;
+  for (nlohmann::json& mesh : j["meshes"]) {
+    if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+    for (nlohmann::json& prim : mesh["primitives"]) {
+      if (!prim.is_object() || !prim.contains("indices") || !prim.contains("extensions") || !prim["extensions"].is_object())
+        continue;
+      nlohmann::json& ext = prim["extensions"];
+      if (!ext.contains("KHR_draco_mesh_compression") || !ext["KHR_draco_mesh_compression"].is_object()) continue;
+      ext["KHR_draco_mesh_compression"]["lumitex_indices"] = prim["indices"];
+      prim.erase("indices");
+      moved = true;
+    }
+  }
+  if (!moved) return false;
+  std::string text = j.dump();
+  if (!glb) {
+    out->assign(text.begin(), text.end());
+    return true;
+  }
+  while (text.size() % 4) text += ' ';
+  uint32_t old_len;
+  std::memcpy(&old_len, d + 12, 4);
+  const size_t rest = 20 + size_t(old_len);  // json_text() has checked that it lies inside
+  out->assign(d, d + 12);
+  const uint32_t len = uint32_t(text.size()), type = 0x4E4F534A;
+  const uint8_t* l = reinterpret_cast<const uint8_t*>(&len);
+  const uint8_t* t = reinterpret_cast<const uint8_t*>(&type);
+  out->insert(out->end(), l, l + 4);
+  out->insert(out->end(), t, t + 4);
+  out->insert(out->end(), text.begin(), text.end());
+  out->insert(out->end(), d + rest, d + n);
+  const uint32_t total = uint32_t(out->size());
+  std::memcpy(out->data() + 8, &total, 4);
+  return true;
+}
+
+// tinygltf joins the input's folder and a uri and asks for the file; the uri
+// part is a URI reference, so it is percent-decoded here ("scene%20%232.bin"
+// is the file "scene #2.bin"). tinygltf 2.7 would open the encoded name.
+std::string expand_uri(const std::string& joined, void* user_data) {
+  const std::string& dir = *static_cast<const std::string*>(user_data);
+  const std::string prefix = dir.empty() ? std::string() : (dir.back() == '/' ? dir : dir + "/");
+  if (!prefix.empty() && joined.compare(0, prefix.size(), prefix) == 0)
+    return prefix + uri_decode(joined.substr(prefix.size()));
+  return uri_decode(joined);
+}
+
 }  // namespace
 
 StatusOr<Scene> read_gltf(const std::string& path, const ReadOptions& opt) {
@@ -522,8 +865,15 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
       return Status::error(path + ": glb container version " + std::to_string(version) + "; lumitex reads glTF 2.0 (version 2)");
   }
   LUMITEX_RETURN_IF_ERROR(check_declarations(path, json_text(data, size), glb_bin_bytes(data, size), opt));
+  std::vector<uint8_t> rewritten;
+  if (move_draco_indices(data, size, &rewritten)) {
+    data = rewritten.data();
+    size = rewritten.size();
+  }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(keep_image_bytes, nullptr);
+  std::string fs_dir = dir;
+  loader.SetFsCallbacks({&tinygltf::FileExists, &expand_uri, &tinygltf::ReadWholeFile, &tinygltf::WriteWholeFile, &fs_dir});
   std::string err, warn;
   bool ok = false;
   try {
@@ -555,6 +905,22 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
       for (int c : n.children) if (c >= 0 && c < int(child.size())) child[c] = true;
     for (int i = 0; i < int(r.model.nodes.size()); ++i) if (!child[i]) roots.push_back(i);
   }
+  // glTF 3.5.3: a node has at most one parent, and a scene lists root nodes only.
+  {
+    std::vector<int> parent(r.model.nodes.size(), -1);
+    for (int i = 0; i < int(r.model.nodes.size()); ++i)
+      for (int c : r.model.nodes[i].children) {
+        if (c < 0 || c >= int(parent.size())) continue;  // visit() names it
+        if (parent[c] >= 0 && parent[c] != i)
+          return Status::error(path + ": node " + std::to_string(c) + " is a child of nodes " + std::to_string(parent[c]) +
+                               " and " + std::to_string(i) + "; glTF allows one parent");
+        parent[c] = i;
+      }
+    for (int n : roots)
+      if (n >= 0 && n < int(parent.size()) && parent[n] >= 0)
+        return Status::error(path + ": the scene lists node " + std::to_string(n) + ", which is a child of node " +
+                             std::to_string(parent[n]) + "; a scene lists root nodes only");
+  }
   std::vector<int> mesh_users(r.model.meshes.size(), -1);
   std::set<int> on_path;
   for (int n : roots) LUMITEX_RETURN_IF_ERROR(r.visit(n, glm::dmat4(1.0), mesh_users, on_path));
@@ -566,9 +932,9 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
   // Every file the input consists of, so that no output may replace one.
   r.scene.input_files.push_back(path);
   for (const auto& b : r.model.buffers)
-    if (!b.uri.empty() && b.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + b.uri);
+    if (!b.uri.empty() && b.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + uri_decode(b.uri));
   for (const auto& im : r.model.images)
-    if (!im.uri.empty() && im.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + im.uri);
+    if (!im.uri.empty() && im.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + uri_decode(im.uri));
   LUMITEX_RETURN_IF_ERROR(validate_scene(r.scene));
   return r.scene;
 }

@@ -1,5 +1,7 @@
 #include "formats/gltf_writer.h"
 
+#include "formats/uri.h"
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -87,7 +89,7 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   for (size_t a = 0; a < atlases.size(); ++a) {
     ordered_json image;
     if (opt.separate) {
-      image["uri"] = atlases[a].name;
+      image["uri"] = uri_encode(atlases[a].name);
     } else {
       StatusOr<std::vector<uint8_t>> bytes = file_bytes(atlases[a].path);
       if (!bytes.ok()) return bytes.status();

@@ -1,5 +1,9 @@
 #include "formats/measure_job.h"
 
+#include "formats/uri.h"
+
+#include "formats/output_dir.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -95,7 +99,7 @@ StatusOr<ShownScene> shown_from_vrml(const std::string& path) {
       if (it != by_url.end()) {
         tex = it->second;
       } else {
-        const std::string file = (fs::path(dir) / sh.url).string();
+        const std::string file = (fs::path(dir) / uri_decode(sh.url)).string();
         std::ifstream in(file, std::ios::binary);
         if (!in) return Status::error(path + ": texture " + sh.url + " cannot be opened");
         std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -257,8 +261,11 @@ MeasureOutcome run_measure(const MeasureJob& job) {
   r.json = j.dump(2) + "\n";
   if (!job.json_out.empty()) {
     std::ofstream f(job.json_out);
-    if (!(f << r.json)) {
-      r.status = Status::error(job.json_out + ": cannot write");
+    f << r.json;
+    Status w = closed(f, job.json_out);
+    if (!w.ok()) {
+      std::remove(job.json_out.c_str());
+      r.status = w;
       r.output_failure = true;
     }
   }

@@ -1,5 +1,7 @@
 #include "formats/output_dir.h"
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <system_error>
@@ -19,6 +21,16 @@ void forget(const std::string& tmp) {
     if (pending[i].first == tmp) { pending.erase(pending.begin() + i); return; }
 }
 }  // namespace
+
+Status closed(std::ofstream& f, const std::string& path) {
+  if (f.is_open()) {
+    if (f) errno = 0;  // a failure from here on is the flush's or the close's
+    f.close();
+  }
+  if (f) return Status();
+  const int e = errno;
+  return Status::error(path + ": cannot write" + (e ? std::string(": ") + std::strerror(e) : std::string()));
+}
 
 void remove_pending_outputs() {
   std::lock_guard<std::mutex> l(pending_mutex);

@@ -2,12 +2,18 @@
 // into place only when the whole export succeeded; a failed run leaves the
 // output folder as it was.
 #pragma once
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include "exporter/status.h"
 
 namespace lumitex {
+
+// Closes a file written through `f` and says whether every byte reached it: a
+// full disk (ENOSPC) or a file-size limit (EFBIG, with SIGXFSZ ignored) often
+// shows only when the last buffer is flushed. The error names `path` and why.
+Status closed(std::ofstream& f, const std::string& path);
 
 // Removes the temporary folders of every OutputDir not yet committed (and output
 // folders they created, if empty): what an interrupted run calls before exiting.

@@ -1,6 +1,12 @@
 #include "formats/vrml_writer.h"
 
+#include "formats/uri.h"
+
+#include "formats/output_dir.h"
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -165,7 +171,7 @@ std::string vrml_text(const Scene& scene, const BakedScene& baked, const std::ve
     st.coordinates += n_coords;
     st.texture_coordinates += n_tex;
     body += "    # atlas " + std::to_string(atlas) + ", " + (side ? "back" : "front") + " sides\n";
-    body += "    Shape {\n      appearance Appearance {\n        texture ImageTexture { url " + quoted(atlases[atlas].name) +
+    body += "    Shape {\n      appearance Appearance {\n        texture ImageTexture { url " + quoted(uri_encode(atlases[atlas].name)) +
             " repeatS FALSE repeatT FALSE }\n      }\n";
     body += "      geometry IndexedFaceSet {\n        solid TRUE\n        ccw TRUE\n        coord Coordinate { point [\n";
     body += coords;
@@ -189,16 +195,18 @@ Status write_vrml_output(const Scene& scene, const BakedScene& baked, const std:
   if (!opt.gzip) {
     std::ofstream f(path, std::ios::binary);
     f << text;
-    if (!f) return Status::error(path + ": cannot write");
-    return Status();
+    return closed(f, path);
   }
   // gzip with zlib's gz* functions: their header carries no time stamp, so the
   // bytes do not change between runs.
+  errno = 0;
   gzFile gz = gzopen(path.c_str(), "wb6");
-  if (!gz) return Status::error(path + ": cannot write");
+  if (!gz) return Status::error(path + ": cannot write: " + std::strerror(errno ? errno : EIO));
+  errno = 0;
   int n = gzwrite(gz, text.data(), unsigned(text.size()));
-  int closed = gzclose(gz);
-  if (n != int(text.size()) || closed != Z_OK) return Status::error(path + ": gzip write failed");
+  int done = gzclose(gz);
+  if (n != int(text.size()) || done != Z_OK)
+    return Status::error(path + ": cannot write: " + std::strerror(errno ? errno : EIO));
   return Status();
 }
 

@@ -4,15 +4,72 @@
 // sanitizer build in scripts/test.sh makes memory errors fail too).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include "exporter/pipeline.h"
 #include "formats/gltf_reader.h"
+#include "formats/vrml_reader.h"
+#include "tests/fuzz/fuzz_common.h"
 #include "tests/test_util.h"
 
 using namespace lumitex;
 namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::vector<uint8_t>> kept(const std::vector<const char*>& folders, std::vector<std::string>* names) {
+  std::vector<std::vector<uint8_t>> out;
+  for (const char* folder : folders) {
+    if (!fs::is_directory(test::source_path(folder))) continue;
+    std::vector<fs::path> paths;
+    for (const auto& e : fs::directory_iterator(test::source_path(folder)))
+      if (e.is_regular_file() && e.path().filename().string()[0] != '.') paths.push_back(e.path());
+    std::sort(paths.begin(), paths.end());
+    for (const fs::path& p : paths) {
+      std::ifstream f(p, std::ios::binary);
+      out.emplace_back((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+      names->push_back(p.filename().string());
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(FuzzRegressions, EveryKeptDracoInputEndsCleanly) {
+  // fuzz_draco's inputs: the bytes a Draco decoder is handed, wrapped as that target wraps them.
+  std::vector<std::string> names;
+  std::vector<std::vector<uint8_t>> inputs = kept({"tests/fuzz/regressions_draco", "tests/fuzz/seeds_draco"}, &names);
+  size_t read = 0;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    std::vector<uint8_t> glb = fuzz::draco_glb(inputs[i].data(), inputs[i].size());
+    ReadOptions opt;
+    opt.max_memory_bytes = uint64_t(256) << 20;
+    StatusOr<Scene> s = read_gltf_memory(glb.data(), glb.size(), names[i], test::temp_dir("fuzz_reg_draco"), opt);
+    if (!s.ok()) {
+      EXPECT_FALSE(s.status().message().empty()) << names[i];
+      continue;
+    }
+    ++read;
+    EXPECT_GT(s.value().triangle_count(), 0u) << names[i];
+  }
+  EXPECT_GE(inputs.size(), 8u);  // at least the seeds
+  EXPECT_GE(read, 4u);           // the seeds whose counts fit the header decode
+}
+
+TEST(FuzzRegressions, EveryKeptVrmlInputEndsCleanly) {
+  std::vector<std::string> names;
+  std::vector<std::vector<uint8_t>> inputs = kept({"tests/fuzz/regressions_vrml", "tests/fuzz/seeds_vrml"}, &names);
+  size_t parsed = 0;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    StatusOr<VrmlFile> f = parse_vrml(std::string(inputs[i].begin(), inputs[i].end()), names[i]);
+    if (f.ok()) ++parsed;
+    else EXPECT_FALSE(f.status().message().empty()) << names[i];
+  }
+  EXPECT_GE(parsed, 2u);  // the seeds are lumitex's own files
+}
 
 TEST(FuzzRegressions, EveryKeptInputEndsCleanly) {
   size_t n = 0;

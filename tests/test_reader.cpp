@@ -2,7 +2,9 @@
 // primitive (and the first bad element) for every bad input DESIGN.md lists.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "formats/gltf_reader.h"
@@ -217,4 +219,52 @@ TEST(ReaderErrors, NoTriangles) {
   Case c;
   c.doc.mesh("dots", quad_attrs(c.doc), -1, -1, 0);
   expect_error(c.read(), {"no triangles"});
+}
+
+TEST(Reader, SparseAccessorsSubstituteTheirValues) {
+  // glTF 3.6.2.3: the base from the buffer view, then values 2 and 3 replaced;
+  // and an accessor with no buffer view at all is zeros plus its substitution.
+  Case c;
+  json a = quad_attrs(c.doc);
+  int ai = a["_ILLUMINANCE_FRONT"];
+  std::vector<uint16_t> at = {2, 3};
+  int iv = c.doc.view(at.data(), at.size() * 2);
+  std::vector<float> v = {500, 510, 520, 600, 610, 620};
+  int vv = c.doc.view(v.data(), v.size() * 4);
+  c.doc.j["accessors"][ai]["sparse"] = {{"count", 2}, {"indices", {{"bufferView", iv}, {"componentType", 5123}}},
+                                        {"values", {{"bufferView", vv}}}};
+  json b = c.doc.j["accessors"][ai];
+  b.erase("bufferView");
+  c.doc.j["accessors"].push_back(b);
+  a["_ILLUMINANCE_BACK"] = int(c.doc.j["accessors"].size()) - 1;
+  c.doc.mesh("m", a, c.doc.indices({0, 1, 2, 0, 2, 3}), -1);
+  StatusOr<Scene> r = c.read();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const Primitive& p = r.value().primitives[0];
+  EXPECT_EQ(p.illuminance_front_lux[0], glm::vec3(100.0f));
+  EXPECT_EQ(p.illuminance_front_lux[1], glm::vec3(100.0f));
+  EXPECT_EQ(p.illuminance_front_lux[2], glm::vec3(500.0f, 510.0f, 520.0f));
+  EXPECT_EQ(p.illuminance_front_lux[3], glm::vec3(600.0f, 610.0f, 620.0f));
+  EXPECT_EQ(p.illuminance_back_lux[0], glm::vec3(0.0f));
+  EXPECT_EQ(p.illuminance_back_lux[3], glm::vec3(600.0f, 610.0f, 620.0f));
+}
+
+TEST(Reader, PercentEncodedUrisNameTheirFiles) {
+  // "data%20%231.bin" is the file "data #1.bin"; an encoded "../" is still refused.
+  Case c;
+  test::add_quad(c.doc, "q", 123.0f);
+  std::string path = c.doc.save(c.dir + "/scene.gltf");
+  json j = json::parse(std::ifstream(path));
+  std::ofstream(c.dir + "/data #1.bin", std::ios::binary).write(reinterpret_cast<const char*>(c.doc.bin.data()),
+                                                               std::streamsize(c.doc.bin.size()));
+  j["buffers"][0]["uri"] = "data%20%231.bin";
+  std::ofstream(path) << j.dump();
+  StatusOr<Scene> r = read_gltf(path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().primitives[0].illuminance_front_lux[0], glm::vec3(123.0f));
+  EXPECT_NE(std::find(r.value().input_files.begin(), r.value().input_files.end(), c.dir + "/data #1.bin"),
+            r.value().input_files.end());
+  j["buffers"][0]["uri"] = "%2E%2E/data%20%231.bin";
+  std::ofstream(path) << j.dump();
+  expect_error(read_gltf(path), {"leaves the input's folder"});
 }

@@ -13,6 +13,7 @@
 #include "formats/gltf_reader.h"
 #include "formats/image_io.h"
 #include "formats/tinygltf.h"
+#include "formats/uri.h"
 #include "formats/writer_common.h"
 #include "tests/test_util.h"
 #include "formats/vrml_reader.h"
@@ -146,7 +147,17 @@ TEST(Writers, DracoPrimitivesDecodeToTheEngineResult) {
 }
 
 TEST(Writers, TinygltfLoadsTheGlbBack) {
-  std::string out = export_example("spot_room", "", "tinygltf");
+  // tinygltf as lumitex builds it decodes no Draco (formats/tinygltf.h says
+  // why): it reads the --no-draco glb; lumitex's own reader decodes the Draco
+  // one to the same triangles.
+  std::string draco = export_example("spot_room", "--formats gltf", "tinygltf_draco");
+  std::string out = export_example("spot_room", "--no-draco", "tinygltf");
+  ReadOptions shown;
+  shown.shown_output = true;
+  StatusOr<Scene> a = read_gltf(draco + "/scene.glb", shown), b = read_gltf(out + "/scene.glb", shown);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_EQ(a.value().triangle_count(), b.value().triangle_count());
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader([](tinygltf::Image* img, const int, std::string*, std::string*, int, int, const unsigned char* b, int n, void*) {
     img->image.assign(b, b + n);
@@ -156,7 +167,6 @@ TEST(Writers, TinygltfLoadsTheGlbBack) {
   std::string err, warn;
   ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, out + "/scene.glb")) << err;
   ASSERT_FALSE(model.meshes.empty());
-  // Draco decoded by tinygltf: the accessors now have data.
   const tinygltf::Primitive& p = model.meshes[0].primitives[0];
   const tinygltf::Accessor& pos = model.accessors[p.attributes.at("POSITION")];
   EXPECT_GE(pos.bufferView, 0);
@@ -255,4 +265,56 @@ TEST(Writers, JpegAndWebpAtlases) {
   std::string cmd = "LUMITEX_NPM_TOOLS=" + test::source_path(".npm-tools") + " node " + test::source_path("tests/gltf_validate.js") + " " +
                     j + "/scene.glb " + w + "/scene.glb > /dev/null 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+TEST(Writers, OddFileAndObjectNamesGiveFilesEveryReaderOpens) {
+  // spot_room with its file, buffer and texture named with a space, '#', '%',
+  // '?' and non-ASCII letters (the input's uris percent-encoded, as glTF
+  // wants), and node, material and camera names with quotes, braces,
+  // backslashes and newlines.
+  std::string dir = test::temp_dir("odd_names");
+  const std::string stem = "scene #2 100% \xC3\xBCn\xC3\xAF?", bin = "data #1 %.bin", tex = "tiles \xC3\xA9#.png";
+  json j = json::parse(std::ifstream(test::source_path("examples/spot_room/scene.gltf")));
+  fs::copy_file(test::source_path("examples/spot_room/scene.bin"), dir + "/" + bin);
+  fs::copy_file(test::source_path("examples/spot_room/floor_tiles.png"), dir + "/" + tex);
+  j["buffers"][0]["uri"] = uri_encode(bin);
+  j["images"][0]["uri"] = uri_encode(tex);
+  const std::string odd = "say \"hi\" {brace} [list] back\\slash\nnew line # not a comment \xE2\x80\x94 ";
+  for (const char* array : {"nodes", "materials", "cameras", "meshes"})
+    if (j.contains(array))
+      for (size_t i = 0; i < j[array].size(); ++i) j[array][i]["name"] = odd + std::to_string(i);
+  std::ofstream(dir + "/" + stem + ".gltf") << j.dump();
+  const std::string in = "\"" + dir + "/" + stem + ".gltf\"";
+  test::RunResult r = test::run_cli("export " + in + " -o " + dir + "/out --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  test::RunResult rs = test::run_cli("export " + in + " -o " + dir + "/sep --formats gltf --gltf-separate --quiet");
+  ASSERT_EQ(rs.exit_code, 0) << rs.err;
+  ASSERT_TRUE(fs::exists(dir + "/out/" + stem + "_atlas_00.png"));
+
+  // VRML: the url is the encoded name; tovrmlx3d reads the file without a warning.
+  StatusOr<VrmlFile> v = parse_vrml(slurp(dir + "/out/" + stem + ".wrl"));
+  ASSERT_TRUE(v.ok()) << v.status().message();
+  EXPECT_EQ(v.value().shapes[0].url, "scene%20%232%20100%25%20%C3%BCn%C3%AF%3F_atlas_00.png");
+  EXPECT_GE(v.value().viewpoints, 1);
+  // (tovrmlx3d takes its argument as a URL and cuts it at the '#', even encoded
+  // as %23: it reads the file through a plain name.)
+  std::string err = dir + "/tovrmlx3d.err";
+  fs::create_symlink(stem + ".wrl", dir + "/out/plain.wrl");
+  EXPECT_EQ(std::system(("tovrmlx3d " + dir + "/out/plain.wrl --encoding classic > /dev/null 2> " + err).c_str()), 0);
+  EXPECT_EQ(slurp(err).find("Warning"), std::string::npos) << slurp(err);
+
+  // glTF: the Khronos validator (which resolves the separate files' uris) finds nothing.
+  std::string log = dir + "/validator.txt";
+  std::string cmd = "LUMITEX_NPM_TOOLS=" + test::source_path(".npm-tools") + " node " + test::source_path("tests/gltf_validate.js") +
+                    " \"" + dir + "/out/" + stem + ".glb\" \"" + dir + "/sep/" + stem + ".gltf\" > " + log + " 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << slurp(log);
+  json sep = json::parse(std::ifstream(dir + "/sep/" + stem + ".gltf"));
+  EXPECT_EQ(sep["buffers"][0]["uri"], uri_encode(stem + ".bin"));
+  EXPECT_EQ(sep["nodes"][0]["name"].get<std::string>().substr(0, odd.size()), odd);
+
+  // lumitex's own readers open both (measure decodes the VRML url, the glTF reader the uris).
+  for (const char* out : {"out", "sep"}) {
+    test::RunResult m = test::run_cli("measure " + in + " " + dir + "/" + out + " --quiet --samples 2000");
+    EXPECT_EQ(m.exit_code, 0) << out << ": " << m.err;
+  }
 }
