@@ -124,9 +124,11 @@ endif()
 
 # libFuzzer targets (clang): cmake -DLUMITEX_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh).
 if(LUMITEX_FUZZ)
-  foreach(target fuzz_gltf_reader fuzz_export)
+  foreach(target fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader)
     add_executable(${target} tests/fuzz/${target}.cpp)
     target_link_libraries(${target} PRIVATE lumitex_formats)
     target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   endforeach()
+  add_executable(fuzz_make_draco_seeds tests/fuzz/make_draco_seeds.cpp)
+  target_link_libraries(fuzz_make_draco_seeds PRIVATE draco::draco)
 endif()
