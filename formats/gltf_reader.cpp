@@ -250,13 +250,27 @@ struct Reader {
     if (acc.count != n)
       return Status::error(dw + "'s accessor declares " + std::to_string(acc.count) + " vertices, the data decodes to " +
                            std::to_string(n));
+    // The raw floats, every index checked: Draco's ConvertValue() reads an
+    // attribute's `normalized` flag, which a hostile stream can leave
+    // uninitialised (fuzz_draco, UBSan: "load of value 150 ... type 'const bool'").
+    if (pa->data_type() != draco::DT_FLOAT32 || pa->byte_stride() != int64_t(ncomp) * 4)
+      return Status::error(dw + ": the Draco attribute is not " + std::to_string(ncomp) + " 32-bit floats a vertex");
+    const draco::DataBuffer* buf = pa->buffer();
+    if (!buf) return Status::error(dw + ": the Draco attribute has no data");
+    if (!pa->is_mapping_identity() && pa->indices_map_size() < n)
+      return Status::error(dw + ": the Draco attribute maps fewer vertices than the mesh has");
     if (is_float) *is_float = true;
     out->assign(n * size_t(ncomp), 0.0);
-    std::vector<double> v(static_cast<size_t>(ncomp), 0.0);
+    const uint64_t size = buf->data_size(), stride = uint64_t(ncomp) * 4, offset = uint64_t(pa->byte_offset());
     for (size_t i = 0; i < n; ++i) {
-      if (!pa->ConvertValue<double>(pa->mapped_index(draco::PointIndex(uint32_t(i))), int8_t(ncomp), v.data()))
-        return Status::error(dw + ": vertex " + std::to_string(i) + " does not convert to numbers");
-      for (int c = 0; c < ncomp; ++c) (*out)[i * ncomp + c] = v[size_t(c)];
+      const uint64_t at = pa->mapped_index(draco::PointIndex(uint32_t(i))).value();
+      if (offset > size || at >= (size - offset) / stride)
+        return Status::error(dw + ": vertex " + std::to_string(i) + " lies past the Draco attribute's data");
+      for (int c = 0; c < ncomp; ++c) {
+        float f;
+        std::memcpy(&f, buf->data() + offset + at * stride + 4 * uint64_t(c), 4);
+        (*out)[i * ncomp + c] = f;
+      }
     }
     return Status();
   }

@@ -1,5 +1,8 @@
 #include "formats/vrml_reader.h"
 
+#include <cmath>
+#include <cstdio>
+
 #include <zlib.h>
 
 #include <cctype>
@@ -104,7 +107,15 @@ StatusOr<VrmlFile> parse_vrml(const std::string& text, const std::string& name) 
       LUMITEX_RETURN_IF_ERROR(numbers(i, &v, t));
       --i;
       std::vector<int>& out = t == "coordIndex" ? shape->coord_index : shape->tex_index;
-      for (double x : v) out.push_back(int(x));
+      for (double x : v) {
+        // Checked before the conversion (fuzz_vrml_reader, UBSan: 1.9e66 does not fit an int).
+        if (!(x >= -1.0 && x <= 2147483647.0 && x == std::floor(x))) {
+          char buf[64];
+          std::snprintf(buf, sizeof buf, "%g", x);
+          return Status::error(name + ": " + t + " holds " + buf + ", not an index (a whole number from -1)");
+        }
+        out.push_back(int(x));
+      }
     }
   }
   for (const VrmlShape& s : f.shapes) {
