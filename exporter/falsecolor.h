@@ -27,8 +27,16 @@ struct FalseColorTable {
 // decade above its maximum (of the chosen quantity).
 FalseColorTable default_false_color_table(const SceneStats& stats, FalseColorQuantity q);
 
-// An RGB 8-bit picture of the table: one swatch per band, labelled with its lower
-// bound, drawn with a small built-in digit font (no font files needed).
+// The unit's symbol ("lx", "cd/m²", UTF-8), a value in it as a person reads it
+// (three significant digits and an SI prefix: 5010 lx is "5.01 klx"), and the
+// legend's title ("Illuminance (lx)").
+const char* unit_symbol(FalseColorQuantity q);
+std::string readable_value(double v, FalseColorQuantity q);
+std::string quantity_title(FalseColorQuantity q);
+
+// An RGB 8-bit picture of the table: its title, one swatch per band, labelled
+// with its lower bound as readable_value() writes it, drawn with a small
+// built-in 5 x 7 font (no font files needed).
 struct RgbImage {
   int width = 0, height = 0;
   std::vector<uint8_t> pixels;  // RGB, row-major, top row first

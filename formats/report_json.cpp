@@ -92,10 +92,12 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
     ordered_json bands = ordered_json::array();
     for (size_t i = 0; i < b.mapping.table.lower.size(); ++i) {
       const auto& c = b.mapping.table.colors[i];
-      bands.push_back({{"from", b.mapping.table.lower[i]}, {"rgb", {c.r, c.g, c.b}}});
+      bands.push_back({{"from", b.mapping.table.lower[i]}, {"label", readable_value(b.mapping.table.lower[i], b.false_color)},
+                       {"rgb", {c.r, c.g, c.b}}});
     }
     j["false_color"] = {{"quantity", to_string(b.false_color)},
                         {"unit", b.false_color == FalseColorQuantity::Illuminance ? "lux" : "nits"},
+                        {"unit_symbol", unit_symbol(b.false_color)}, {"title", quantity_title(b.false_color)},
                         {"legend", files.legend}, {"bands", bands}};
   }
   const SceneStats& s = b.stats;

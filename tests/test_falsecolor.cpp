@@ -52,13 +52,45 @@ TEST(FalseColor, LegendShowsEverySwatch) {
   RgbImage img = render_legend(t, FalseColorQuantity::Luminance);
   ASSERT_GT(img.width, 40);
   ASSERT_EQ(img.pixels.size(), size_t(img.width) * img.height * 3);
-  // The highest band is drawn at the top.
+  // The highest band is drawn at the top, under the title.
   auto px = [&](int x, int y) { const uint8_t* p = &img.pixels[(size_t(y) * img.width + x) * 3]; return glm::u8vec3(p[0], p[1], p[2]); };
-  EXPECT_EQ(px(10, 10), glm::u8vec3(0, 0, 255));
+  EXPECT_EQ(px(10, 30), glm::u8vec3(0, 0, 255));
   EXPECT_EQ(px(10, img.height - 10), glm::u8vec3(255, 0, 0));
   // Labels: some black text pixels right of the swatches.
   int black = 0;
   for (int y = 0; y < img.height; ++y)
     for (int x = 50; x < img.width; ++x) black += px(x, y) == glm::u8vec3(0, 0, 0);
   EXPECT_GT(black, 100);
+}
+
+TEST(FalseColor, ReadableValuesWithUnits) {
+  EXPECT_EQ(readable_value(5010.0, FalseColorQuantity::Illuminance), "5.01 klx");
+  EXPECT_EQ(readable_value(5000.0, FalseColorQuantity::Illuminance), "5 klx");
+  EXPECT_EQ(readable_value(100.0, FalseColorQuantity::Illuminance), "100 lx");
+  EXPECT_EQ(readable_value(12.34, FalseColorQuantity::Illuminance), "12.3 lx");
+  EXPECT_EQ(readable_value(0.025, FalseColorQuantity::Illuminance), "25 mlx");
+  EXPECT_EQ(readable_value(999.7, FalseColorQuantity::Illuminance), "1 klx");  // rounding carries the prefix
+  EXPECT_EQ(readable_value(2.5e6, FalseColorQuantity::Luminance), "2.5 Mcd/m\xC2\xB2");
+  EXPECT_EQ(readable_value(0.0, FalseColorQuantity::Luminance), "0 cd/m\xC2\xB2");
+  EXPECT_EQ(quantity_title(FalseColorQuantity::Illuminance), "Illuminance (lx)");
+}
+
+TEST(FalseColor, LegendHasATitleAndWideEnoughLabels) {
+  FalseColorTable t;
+  t.lower = {0, 1000, 123456};
+  t.colors = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}};
+  RgbImage img = render_legend(t, FalseColorQuantity::Luminance);
+  auto px = [&](int x, int y) { const uint8_t* p = &img.pixels[(size_t(y) * img.width + x) * 3]; return glm::u8vec3(p[0], p[1], p[2]); };
+  // The title's black pixels above the first swatch, across "Luminance (cd/m²)" (17 glyphs of 12 pixels).
+  int title = 0, right = 0;
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      title += px(x, y) == glm::u8vec3(0, 0, 0);
+      if (px(x, y) == glm::u8vec3(0, 0, 0) && x > 150) ++right;
+    }
+  EXPECT_GT(title, 150);
+  EXPECT_GT(right, 10);
+  EXPECT_GE(img.width, 4 + 17 * 12);
+  // The longest label, "123 kcd/m²" (10 glyphs), fits beside its swatch.
+  EXPECT_GE(img.width, 4 + 40 + 12 + 10 * 12);
 }
