@@ -215,12 +215,44 @@ def build_material(name, mat_doc, textures, target_image):
     return m
 
 
-def build_mesh(name, prims, doc, binary):
+def node_matrices(doc):
+    """Each mesh index's world matrix (glTF frame, 4 x 4) from the default
+    scene's node tree; a mesh no node uses is left out."""
+    def local(node):
+        if "matrix" in node:
+            return np.array(node["matrix"], dtype=np.float64).reshape(4, 4).T  # column-major
+        x, y, z, w = node.get("rotation", [0.0, 0.0, 0.0, 1.0])
+        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        m = np.eye(4)
+        m[:3, :3] = r * np.array(node.get("scale", [1.0, 1.0, 1.0]))[None, :]
+        m[:3, 3] = node.get("translation", [0.0, 0.0, 0.0])
+        return m
+    nodes = doc.get("nodes", [])
+    out = {}
+    scene = doc.get("scenes", [{}])[doc.get("scene", 0)] if doc.get("scenes") else {"nodes": range(len(nodes))}
+    stack = [(i, np.eye(4)) for i in scene.get("nodes", [])]
+    while stack:
+        i, parent = stack.pop()
+        m = parent @ local(nodes[i])
+        if "mesh" in nodes[i]:
+            out.setdefault(nodes[i]["mesh"], m)
+        stack.extend((c, m) for c in nodes[i].get("children", []))
+    return out
+
+
+def build_mesh(name, prims, doc, binary, matrices=None):
     """One mesh of all primitives (one Cycles bake session instead of one per
-    object); prims: (primitive, material slot) pairs. Corners are not shared."""
+    object); prims: (primitive, material slot) pairs. Corners are not shared.
+    With matrices (one 4 x 4 per primitive), positions are transformed by them."""
     def gather(key):
         return np.concatenate([accessor(doc, binary, p["attributes"][key]) for p, _ in prims])
     pos = gather("POSITION")
+    if matrices is not None:
+        m = np.concatenate([np.repeat(np.asarray(mat, dtype=np.float64)[None], doc["accessors"][p["attributes"]["POSITION"]]["count"], axis=0)
+                            for (p, _), mat in zip(prims, matrices)])
+        pos = (np.einsum("nij,nj->ni", m[:, :3, :3], pos.astype(np.float64)) + m[:, :3, 3]).astype(np.float32)
     n = len(pos)
     if n == 0 or n % 3:
         lb.fail(f"{name}: {n} corners, not whole triangles")

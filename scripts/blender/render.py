@@ -3,7 +3,7 @@ camera, and a side-by-side picture.
 
     blender -b SCENE.blend -P scripts/blender/render.py -- OUT_DIR RENDER_DIR \
         [--stem NAME] [--lumitex PATH] [--samples N] [--output-samples N] \
-        [--bounces N] [--scale PERCENT]
+        [--bounces N] [--scale PERCENT] [--gltf LABEL=PATH ...]
 
 OUT_DIR is lumitex's output folder for this scene (OUT_DIR/<stem>.glb, .wrz or
 .wrl, .vertexcolor.glb, .report.json). Writes into RENDER_DIR:
@@ -17,6 +17,10 @@ OUT_DIR is lumitex's output folder for this scene (OUT_DIR/<stem>.glb, .wrz or
   baseline.png    <stem>.vertexcolor.glb imported (texture x tone-mapped vertex colour)
   side_by_side.png  reference | VRML | glTF | baseline, labelled
   renders.json    what was rendered, with settings and timings
+
+With --gltf LABEL=PATH (repeatable), only the reference and those glTF files
+are rendered, as LABEL.png (OUT_DIR needs only <stem>.report.json): the
+benchmarks compare other atlases on lumitex's layout this way.
 
 Every render: Cycles on the CPU, no denoising, Standard view transform, black
 world. Outputs are unlit, so they need samples only for antialiasing.
@@ -35,17 +39,25 @@ import lumitex_blender as lb  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 USAGE = ("usage: blender -b SCENE.blend -P render.py -- OUT_DIR RENDER_DIR [--stem NAME] [--lumitex PATH] "
-         "[--samples N] [--output-samples N] [--bounces N] [--scale PERCENT]")
+         "[--samples N] [--output-samples N] [--bounces N] [--scale PERCENT] [--gltf LABEL=PATH ...]")
 
 
 def parse(args):
     opts = {"stem": None, "lumitex": os.path.join(REPO, "build", "lumitex"), "samples": 64,
-            "output_samples": 16, "bounces": 4, "scale": 100}
+            "output_samples": 16, "bounces": 4, "scale": 100, "gltf": []}
     pos = []
     i = 0
     while i < len(args):
         a = args[i]
-        if a in ("--stem", "--lumitex", "--samples", "--output-samples", "--bounces", "--scale"):
+        if a == "--gltf":
+            label, sep, path = args[i + 1].partition("=") if i + 1 < len(args) else ("", "", "")
+            if not sep or not label or not path or not label.replace("_", "").isalnum():
+                lb.fail("--gltf takes LABEL=PATH (LABEL letters, digits and _)\n%s" % USAGE, 2)
+            if not os.path.isfile(path):
+                lb.fail("--gltf %s: no such file" % path)
+            opts["gltf"].append((label, os.path.abspath(path)))
+            i += 2
+        elif a in ("--stem", "--lumitex", "--samples", "--output-samples", "--bounces", "--scale"):
             if i + 1 >= len(args):
                 lb.fail("%s needs a value\n%s" % (a, USAGE), 2)
             key = a[2:].replace("-", "_")
@@ -248,10 +260,11 @@ def main():
     # The importer reads the variable when it decodes, as the file's full path.
     os.environ["BLENDER_EXTERN_DRACO_LIBRARY_PATH"] = draco_lib
 
-    glb = output_file(opts, ".glb")
-    wrl = output_file(opts, ".wrz", ".wrl.gz")
-    baseline = output_file(opts, ".vertexcolor.glb")
     report = output_file(opts, ".report.json")
+    if not opts["gltf"]:
+        glb = output_file(opts, ".glb")
+        wrl = output_file(opts, ".wrz", ".wrl.gz")
+        baseline = output_file(opts, ".vertexcolor.glb")
     rd = opts["render_dir"]
     log = {"scene": bpy.data.filepath, "outputs": opts["out_dir"], "settings": {
         "engine": "CYCLES CPU", "denoising": False, "view_transform": "Standard",
@@ -276,6 +289,17 @@ def main():
     if tm.returncode != 0:
         lb.fail("lumitex tonemap failed: " + tm.stderr.strip())
     lb.log(tm.stderr.strip())
+
+    if opts["gltf"]:
+        for label, path in opts["gltf"]:
+            scene = fresh_scene(view, opts)
+            log[label + "_back_faces_culled"] = import_gltf(path)
+            log[label + "_triangles"] = meshes_in_scene()
+            lb.log("rendering %s as %s.png (%d triangles)..." % (path, label, log[label + "_triangles"]))
+            log["seconds"][label] = render_to(scene, os.path.join(rd, label + ".png"), 'PNG')
+        with open(os.path.join(rd, "renders.json"), "w") as f:
+            json.dump(log, f, indent=1)
+        return
 
     # 2. The glTF output (Draco-compressed, through our libextern_draco.so).
     scene = fresh_scene(view, opts)

@@ -66,6 +66,26 @@ def luma(img):
     return img @ np.array([0.2126, 0.7152, 0.0722])
 
 
+def spot_region(ref):
+    return erode(ref.max(axis=2) >= 0.9 * 255.0, 2)
+
+
+def compare(ref, img, spot):
+    """The figures of one render against the reference (8-bit levels)."""
+    err = np.abs(img - ref).mean(axis=2)
+    err_box = np.abs(box_filter(img) - box_filter(ref)).mean(axis=2)
+    err_box11 = np.abs(box_filter(img, 5) - box_filter(ref, 5)).mean(axis=2)
+    return {
+        "spot_mean_abs_error": float(err[spot].mean()) if spot.any() else 0.0,
+        "spot_p95_abs_error": float(np.percentile(err[spot], 95)) if spot.any() else 0.0,
+        "image_mean_abs_error_raw": float(err.mean()),
+        "image_mean_abs_error": float(err_box.mean()),
+        "image_mean_abs_error_11x11": float(err_box11.mean()),
+        "spot_luma": float(luma(img)[spot].mean()) if spot.any() else 0.0,
+        "image_luma": float(luma(img).mean()),
+    }
+
+
 def main(argv):
     if len(argv) < 1:
         sys.stderr.write(__doc__)
@@ -91,25 +111,14 @@ def main(argv):
         if img.shape != ref.shape:
             print("FAIL %s.png is %s, the reference %s" % (n, img.shape, ref.shape))
             return 1
-    spot = erode(ref.max(axis=2) >= 0.9 * 255.0, 2)
+    spot = spot_region(ref)
     spot_share = float(spot.mean())
     figures = {"pixels": int(ref.shape[0] * ref.shape[1]), "spot_pixels": int(spot.sum()),
                "spot_share": spot_share, "reference": {"spot_luma": float(luma(ref)[spot].mean()) if spot.any() else 0.0,
                                                        "image_luma": float(luma(ref).mean())},
                "tolerances": opts}
     for n, img in outs.items():
-        err = np.abs(img - ref).mean(axis=2)
-        err_box = np.abs(box_filter(img) - box_filter(ref)).mean(axis=2)
-        err_box11 = np.abs(box_filter(img, 5) - box_filter(ref, 5)).mean(axis=2)
-        figures[n] = {
-            "spot_mean_abs_error": float(err[spot].mean()) if spot.any() else 0.0,
-            "spot_p95_abs_error": float(np.percentile(err[spot], 95)) if spot.any() else 0.0,
-            "image_mean_abs_error_raw": float(err.mean()),
-            "image_mean_abs_error": float(err_box.mean()),
-            "image_mean_abs_error_11x11": float(err_box11.mean()),
-            "spot_luma": float(luma(img)[spot].mean()) if spot.any() else 0.0,
-            "image_luma": float(luma(img).mean()),
-        }
+        figures[n] = compare(ref, img, spot)
     failures = []
     if spot.sum() < 200:
         failures.append("the reference has only %d saturated pixels: no bright spot to check" % spot.sum())

@@ -1,0 +1,216 @@
+"""Cycles baking the global illumination straight into lightmap textures: what a
+Blender user does instead of lumitex, on lumitex's own atlas layout.
+
+    blender -b SCENE.blend -P scripts/blender/gi_lightmap.py -- \
+        OUT/STEM.lightmap.glb BAKE_DIR [--samples N] [--bounces N] [--threads N]
+
+SCENE.blend is the scene the lightmap scene was exported from (its lights,
+emitters, materials and world); OUT/STEM.lightmap.glb is `lumitex export
+--lightmap-scene`'s layout of the same surfaces on lumitex's atlases. The
+scene's materials become what lumitex models (Lambertian diffuse, diffuse
+transmission and emission: lumitex_blender.make_materials_lambertian, as the
+export's bake and render.py's reference see them). The lightmap scene's mesh,
+in the .blend's frame, is the bake target: Cycles bakes COMBINED (emission plus
+direct and indirect diffuse and translucent light, i.e. the exitant radiance of
+a Lambertian surface) from the scene's own objects ("selected to active": each
+texel's ray starts CAGE_EXTRUSION in front of the atlas mesh and shades the
+scene's surface it hits, with that surface's material and textures) into one
+float image per atlas, at the atlas's size, with lumitex's gutter as margin.
+The atlas mesh itself is invisible to every ray, so it neither shadows nor
+reflects. Texels no bake ray reached (Cycles bakes a texel where its centre
+lies in a triangle, and lumitex's layout has charts a few texels wide) take
+their baked neighbours' mean, up to FILL_TEXELS away, as lumitex fills the
+texels its triangles touch. Each atlas is written as BAKE_DIR/atlas_NN.pfm in nits
+(lumitex_blender.NITS_PER_RADIANCE; `lumitex tonemap --like` maps it with the
+export's tone mapping). BAKE_DIR/gi_lightmap.json records the timings.
+"""
+import json
+import os
+import sys
+import time
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bake_peer  # noqa: E402  (the lightmap scene's reader)
+import lumitex_blender as lb  # noqa: E402
+
+T_START = time.perf_counter()
+# Metres in front of the atlas mesh where each texel's ray starts; the atlas
+# mesh lies on the scene's surfaces (to float32 precision), so anything much
+# larger than that and much smaller than the scene's smallest feature works.
+CAGE_EXTRUSION = 0.002
+USAGE = ("usage: blender -b SCENE.blend -P gi_lightmap.py -- STEM.lightmap.glb BAKE_DIR "
+         "[--samples N] [--bounces N] [--threads N]")
+
+
+def parse_args():
+    args = lb.script_args()
+    if len(args) < 2:
+        lb.fail(USAGE, 2)
+    opts = {"samples": 16, "bounces": 4, "threads": 0}
+    rest = args[2:]
+    while rest:
+        key = rest.pop(0)
+        if key not in ("--samples", "--bounces", "--threads") or not rest:
+            lb.fail(f"unknown or incomplete option '{key}'\n{USAGE}", 2)
+        try:
+            opts[key[2:]] = int(rest.pop(0))
+        except ValueError:
+            lb.fail(f"{key} takes an integer", 2)
+    if opts["samples"] < 1 or opts["bounces"] < 0:
+        lb.fail("--samples must be at least 1 and --bounces at least 0", 2)
+    return args[0], args[1], opts
+
+
+UNBAKED = -1.0
+FILL_TEXELS = 4
+
+
+def fill_unbaked(px):
+    """Texels the bake did not reach take the mean of their baked neighbours, ring
+    by ring, up to FILL_TEXELS away (what lumitex does for the texels its
+    triangles touch); the rest, far from any triangle, become 0. Returns the
+    image and how many texels were filled."""
+    rgb = px[:, :, :3].copy()
+    todo = rgb[:, :, 0] <= UNBAKED / 2
+    before = int(todo.sum())
+    for _ in range(FILL_TEXELS):
+        have = ~todo
+        total = np.zeros_like(rgb)
+        count = np.zeros(todo.shape, dtype=np.float32)
+        for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)):
+            h = np.roll(np.roll(have, dy, 0), dx, 1)
+            total += np.where(h[:, :, None], np.roll(np.roll(rgb, dy, 0), dx, 1), 0.0)
+            count += h
+        grow = todo & (count > 0)
+        rgb[grow] = total[grow] / count[grow][:, None]
+        todo &= ~grow
+    rgb[todo] = 0.0
+    out = px.copy()
+    out[:, :, :3] = rgb
+    out[:, :, 3] = 1.0
+    return out, before - int(todo.sum())
+
+
+def scene_meshes(scene):
+    """The renderable meshes with faces: the surfaces the bake shades."""
+    view_layer = bpy.context.view_layer
+    return [ob for ob in scene.objects
+            if ob.type == 'MESH' and not ob.hide_render and ob.visible_get(view_layer=view_layer)
+            and len(ob.data.polygons) > 0]
+
+
+def main():
+    path, out_dir, opts = parse_args()
+    os.makedirs(out_dir, exist_ok=True)
+    doc, binary = bake_peer.read_glb(path)
+    info = doc["asset"]["extras"]["lumitex_lightmap_scene"]
+    sizes, gutter = info["atlas_sizes"], info["gutter_texels"]
+    scene = bpy.context.scene
+    sources = scene_meshes(scene)
+    if not sources:
+        lb.fail(f"{bpy.data.filepath} has no renderable mesh to bake from")
+    lb.log(f"lightmap scene {path}: {len(sizes)} atlas(es) {sizes}, gutter {gutter}; "
+           f"{len(sources)} scene objects shade it")
+
+    t_build = time.perf_counter()
+    lb.setup_cycles(scene, opts["samples"], opts["threads"])
+    scene.cycles.max_bounces = max(opts["bounces"], 1) + 2
+    scene.cycles.diffuse_bounces = opts["bounces"]
+    scene.cycles.glossy_bounces = 0
+    rewired, _ = lb.make_materials_lambertian()
+    targets = []
+    slots = []
+    for a, s in enumerate(sizes):
+        img = bpy.data.images.new(f"atlas_{a:02d}", s, s, alpha=False, float_buffer=True)
+        img.colorspace_settings.name = 'Non-Color'  # radiance, written as it is
+        targets.append(img)
+        m = bpy.data.materials.new(f"lumitex_atlas_{a:02d}")
+        m.use_nodes = True
+        node = m.node_tree.nodes.new("ShaderNodeTexImage")
+        node.image = img
+        m.node_tree.nodes.active = node  # what the bake writes
+        slots.append(m)
+    world = bake_peer.node_matrices(doc)
+    prims, matrices = [], []
+    for mi, mesh in enumerate(doc["meshes"]):
+        if mi not in world:
+            continue
+        for prim in mesh["primitives"]:
+            prims.append((prim, prim["extras"]["lumitex"]["atlas"]))
+            matrices.append(world[mi])
+    if not prims:
+        lb.fail(f"{path}: no node of the scene shows a mesh")
+    me = bake_peer.build_mesh("lumitex_atlas_mesh", prims, doc, binary, matrices)
+    for m in slots:
+        me.materials.append(m)
+    target = bpy.data.objects.new("lumitex_atlas_mesh", me)
+    scene.collection.objects.link(target)
+    # The files share one frame: glTF's Y up, and Blender's importer turns it
+    # into Blender's Z up (x, y, z) -> (x, -z, y); the export wrote the inverse.
+    target.matrix_world = Matrix(((1, 0, 0, 0), (0, 0, -1, 0), (0, 1, 0, 0), (0, 0, 0, 1)))
+    for attr in ("visible_camera", "visible_diffuse", "visible_glossy", "visible_transmission",
+                 "visible_volume_scatter", "visible_shadow"):
+        setattr(target, attr, False)
+    bpy.ops.object.select_all(action='DESELECT')
+    for ob in sources:
+        ob.select_set(True)
+    target.select_set(True)
+    bpy.context.view_layer.objects.active = target
+    build_s = time.perf_counter() - t_build
+    lb.log(f"{len(me.polygons)} atlas triangles, {rewired} materials as Lambertian diffuse + emission, "
+           f"{opts['samples']} samples a texel, {opts['bounces']} diffuse bounces")
+
+    # Texels no bake ray reaches keep UNBAKED (Cycles bakes a texel only where its
+    # centre lies in a triangle; lumitex's layout has charts a few texels wide).
+    for img in targets:
+        img.pixels.foreach_set(np.full(img.size[0] * img.size[1] * 4, UNBAKED, dtype=np.float32))
+    t_bake = time.perf_counter()
+    r = bpy.ops.object.bake(type='COMBINED', use_selected_to_active=True, cage_extrusion=CAGE_EXTRUSION,
+                            max_ray_distance=0.0, margin=gutter, margin_type='EXTEND',
+                            use_clear=False, target='IMAGE_TEXTURES')
+    bake_s = time.perf_counter() - t_bake
+    if 'FINISHED' not in r:
+        lb.fail(f"Cycles bake did not finish: {r}")
+    lb.log(f"bake operator {bake_s:.2f} s")
+
+    t_write = time.perf_counter()
+    files = []
+    unbaked = 0
+    for a, img in enumerate(targets):
+        px = np.empty(img.size[0] * img.size[1] * 4, dtype=np.float32)
+        img.pixels.foreach_get(px)
+        if not np.isfinite(px).all():
+            lb.fail(f"Cycles baked a non-finite texel into atlas {a}")
+        px, n = fill_unbaked(px.reshape(img.size[1], img.size[0], 4))
+        unbaked += n
+        img.pixels.foreach_set(px.ravel() * np.float32(lb.NITS_PER_RADIANCE))
+        name = f"atlas_{a:02d}.pfm"
+        bake_peer.write_pfm(os.path.join(out_dir, name), img)
+        files.append(name)
+    write_s = time.perf_counter() - t_write
+    total_s = time.perf_counter() - T_START
+    texels = sum(s * s for s in sizes)
+    with open(os.path.join(out_dir, "gi_lightmap.json"), "w") as f:
+        json.dump({"scene": bpy.data.filepath, "lightmap_scene": path, "samples": opts["samples"],
+                   "bounces": opts["bounces"], "threads": opts["threads"], "blender": bpy.app.version_string,
+                   "atlases": files, "atlas_sizes": sizes, "texels": texels, "triangles": len(me.polygons),
+                   "texels_filled_from_neighbours": unbaked,
+                   "timings_s": {"build": build_s, "bake_operator": bake_s, "write_images": write_s,
+                                 "script_total": total_s}}, f, indent=1)
+    lb.log(f"wrote {len(files)} atlas image(s) to {out_dir}: {texels} texels x {opts['samples']} samples "
+           f"in {bake_s:.1f} s ({texels * opts['samples'] / max(bake_s, 1e-9) / 1e6:.3f} M samples/s)")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except SystemExit:
+        raise
+    except Exception as e:  # a clear message, and Blender's exit code 1
+        import traceback
+        traceback.print_exc()
+        lb.fail(f"gi_lightmap failed: {e}")
