@@ -73,6 +73,7 @@ target_compile_options(lumitex_engine PRIVATE ${LUMITEX_WARNINGS})
 add_library(lumitex_formats STATIC
   formats/tinygltf_impl.cpp
   formats/gltf_reader.cpp
+  formats/gltf_prescan.cpp
   formats/image_io.cpp
   formats/report_json.cpp
   formats/false_color_table.cpp

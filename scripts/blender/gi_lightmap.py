@@ -75,24 +75,24 @@ def fill_unbaked(px):
     triangles touch); the rest, far from any triangle, become 0. Returns the
     image and how many texels were filled."""
     rgb = px[:, :, :3].copy()
-    todo = rgb[:, :, 0] <= UNBAKED / 2
-    before = int(todo.sum())
+    pending = rgb[:, :, 0] <= UNBAKED / 2
+    before = int(pending.sum())
     for _ in range(FILL_TEXELS):
-        have = ~todo
+        have = ~pending
         total = np.zeros_like(rgb)
-        count = np.zeros(todo.shape, dtype=np.float32)
+        count = np.zeros(pending.shape, dtype=np.float32)
         for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)):
             h = np.roll(np.roll(have, dy, 0), dx, 1)
             total += np.where(h[:, :, None], np.roll(np.roll(rgb, dy, 0), dx, 1), 0.0)
             count += h
-        grow = todo & (count > 0)
+        grow = pending & (count > 0)
         rgb[grow] = total[grow] / count[grow][:, None]
-        todo &= ~grow
-    rgb[todo] = 0.0
+        pending &= ~grow
+    rgb[pending] = 0.0
     out = px.copy()
     out[:, :, :3] = rgb
     out[:, :, 3] = 1.0
-    return out, before - int(todo.sum())
+    return out, before - int(pending.sum())
 
 
 def scene_meshes(scene):

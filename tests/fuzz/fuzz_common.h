@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "exporter/pipeline.h"
 #include "formats/gltf_reader.h"
 
 namespace lumitex::fuzz {
@@ -21,6 +22,17 @@ inline lumitex::StatusOr<lumitex::Scene> read(const uint8_t* data, size_t size) 
   lumitex::ReadOptions opt;
   opt.max_memory_bytes = uint64_t(256) << 20;
   return lumitex::read_gltf_memory(data, size, "fuzz-input", dir, opt);
+}
+
+// The bake the export targets run: small atlases, densities capped, one thread.
+inline lumitex::ExportSettings small_bake(size_t stats_samples) {
+  lumitex::ExportSettings st;
+  st.pack.atlas_size = 64;
+  st.pack.gutter = 1;
+  st.density.max_texels_per_metre = 64;
+  st.stats_samples = stats_samples;
+  st.threads = 1;
+  return st;
 }
 
 // fuzz_draco's input as a glb: a 4-byte header (the accessors' vertex count,

@@ -9,12 +9,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<uint8_t> glb = lumitex::fuzz::draco_glb(data, size);
   lumitex::StatusOr<lumitex::Scene> s = lumitex::fuzz::read(glb.data(), glb.size());
   if (!s.ok() || s.value().triangle_count() > 20000) return 0;
-  lumitex::ExportSettings st;
-  st.pack.atlas_size = 64;
-  st.pack.gutter = 1;
-  st.density.max_texels_per_metre = 64;
-  st.stats_samples = 1 << 10;
-  st.threads = 1;
+  lumitex::ExportSettings st = lumitex::fuzz::small_bake(1 << 10);
   lumitex::StatusOr<lumitex::BakedScene> b = lumitex::bake_scene(s.value(), st, nullptr);
   (void)b;
   return 0;

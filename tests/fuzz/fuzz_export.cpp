@@ -6,12 +6,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   lumitex::StatusOr<lumitex::Scene> s = lumitex::fuzz::read(data, size);
   if (!s.ok() || s.value().triangle_count() > 20000) return 0;
-  lumitex::ExportSettings st;
-  st.pack.atlas_size = 64;
-  st.pack.gutter = 1;
-  st.density.max_texels_per_metre = 64;
-  st.stats_samples = 1 << 12;
-  st.threads = 1;
+  lumitex::ExportSettings st = lumitex::fuzz::small_bake(1 << 12);
   uint64_t sum = 0;
   lumitex::AtlasSink sink = [&](const lumitex::AtlasImage& img) {
     for (int i = 0; i < img.size * img.size * 3; i += 97) sum += img.rgb[i];
