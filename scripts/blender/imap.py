@@ -56,25 +56,45 @@ LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 class Probes:
-    """Points to bake in one pass: world position, world normal, and what each is for."""
+    """Points to bake in one pass, in object space (turned into world space in
+    one go per object by `world`), and what each is for."""
 
     def __init__(self):
-        self.points, self.normals, self.faces, self.keys = [], [], [], []
+        self.keys, self.owner, self.co, self.normal, self.side, self.face = [], [], [], [], [], []
         self.index = {}
 
-    def add(self, key, point, normal, face):
-        """`face`: the world corners of the triangle the point is on (the probe
-        stays inside it)."""
+    def add(self, key, owner, co, f, side):
+        """A point `co` (object space) on face `f` of ObjectMap number `owner`,
+        on side `side` (1 front, -1 back); the probe stays inside `f`."""
         if key in self.index:
             return
         self.index[key] = len(self.keys)
         self.keys.append(key)
-        self.points.append(point)
-        self.normals.append(normal)
-        self.faces.append(face)
+        self.owner.append(owner)
+        self.co.append(tuple(co))
+        self.normal.append(tuple(f.normal))
+        self.side.append(side)
+        self.face.append(tuple(c for v in f.verts for c in v.co))
 
     def __len__(self):
         return len(self.keys)
+
+    def world(self, maps):
+        """(points[n, 3], unit normals[n, 3], triangles[n, 3, 3]) in world space."""
+        n = len(self.keys)
+        owner = np.asarray(self.owner, dtype=np.int64)
+        co = np.asarray(self.co, dtype=np.float64).reshape(n, 3)
+        nrm = np.asarray(self.normal, dtype=np.float64).reshape(n, 3)
+        tri = np.asarray(self.face, dtype=np.float64).reshape(n, 3, 3)
+        side = np.asarray(self.side, dtype=np.float64).reshape(n, 1)
+        for i in np.unique(owner):
+            sel = owner == i
+            m = maps[i].m
+            co[sel] = co[sel] @ m[:3, :3].T + m[:3, 3]
+            tri[sel] = tri[sel] @ m[:3, :3].T + m[:3, 3]
+            nrm[sel] = nrm[sel] @ maps[i].normal_m.T
+        nrm *= side / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-30)
+        return co, nrm, tri
 
 
 def bake_probes(points, normals, faces, samples, seed, material):
@@ -165,6 +185,12 @@ class ToneCurve:
         srgb = np.where(ld <= 0.0031308, 12.92 * ld, 1.055 * np.power(np.maximum(ld, 0.0), 1 / 2.4) - 0.055)
         return 255.0 * srgb
 
+    def level(self, nits):
+        """`levels` of one number, without numpy's per-call cost."""
+        ls = self.scale * nits
+        ld = min(ls * (1.0 + ls / (self.white * self.white)) / (1.0 + ls), 1.0)
+        return 255.0 * (12.92 * ld if ld <= 0.0031308 else 1.055 * math.pow(max(ld, 0.0), 1 / 2.4) - 0.055)
+
 
 def vkey(v):
     """A vertex's position, exactly (bmesh's midpoint of a split edge is computed
@@ -199,6 +225,7 @@ class ObjectMap:
         self.albedo = albedo                # per material index, for the tone curve
         self.m = np.array(ob.matrix_world)
         self.normal_m = np.linalg.inv(self.m[:3, :3]).T
+        self.rows = [tuple(float(x) for x in row) for row in self.m[:3, :3]]   # for world_length
         self.bm = bmesh.new()
         self.bm.from_mesh(ob.data)
         bmesh.ops.triangulate(self.bm, faces=self.bm.faces[:], quad_method='BEAUTY', ngon_method='BEAUTY')
@@ -214,8 +241,9 @@ class ObjectMap:
         self.splits = 0
 
     def world_length(self, e):
-        d = np.array(e.verts[0].co) - np.array(e.verts[1].co)
-        return float(np.linalg.norm(self.m[:3, :3] @ d))
+        a, b = e.verts[0].co, e.verts[1].co
+        d = (a.x - b.x, a.y - b.y, a.z - b.z)
+        return math.sqrt(sum((r[0] * d[0] + r[1] * d[1] + r[2] * d[2]) ** 2 for r in self.rows))
 
     def coarse_refine(self, max_edge):
         for _ in range(64):
@@ -226,16 +254,6 @@ class ObjectMap:
             bmesh.ops.triangulate(self.bm, faces=[f for f in self.bm.faces if len(f.verts) > 3],
                                   quad_method='BEAUTY', ngon_method='BEAUTY')
 
-    def world_point(self, co):
-        return self.m[:3, :3] @ np.asarray(co, dtype=np.float64) + self.m[:3, 3]
-
-    def world_face(self, f):
-        return [self.world_point(v.co) for v in f.verts]
-
-    def world_normal(self, f, side):
-        n = self.normal_m @ np.array(f.normal, dtype=np.float64)
-        return side * n / max(np.linalg.norm(n), 1e-30)
-
     def request_missing(self, probes, tag):
         for f in self.bm.faces:
             nk = nkey(f)
@@ -243,8 +261,7 @@ class ObjectMap:
                 for s in self.sides:
                     key = (s, vkey(v), nk)
                     if key not in self.known:
-                        probes.add((tag, "v", key), self.world_point(v.co), self.world_normal(f, s),
-                                   self.world_face(f))
+                        probes.add((tag, "v", key), tag, v.co, f, s)
 
     def request_candidates(self, probes, tag, min_edge):
         for e in self.cand_edges:
@@ -258,17 +275,16 @@ class ObjectMap:
                 for s in self.sides:
                     key = (s, mk, nkey(f))
                     if key not in self.known:
-                        probes.add((tag, "v", key), self.world_point(mk), self.world_normal(f, s),
-                                   self.world_face(f))
+                        probes.add((tag, "v", key), tag, mk, f, s)
         for f in self.cand_faces:
             if not f.is_valid:
                 continue
-            c = sum((np.array(v.co, dtype=np.float64) for v in f.verts), np.zeros(3)) / len(f.verts)
+            c = [sum(v.co[j] for v in f.verts) / len(f.verts) for j in range(3)]
             ck = tuple(sorted(vkey(v) for v in f.verts))
             for s in self.sides:
                 key = (s, ck, nkey(f))
                 if key not in self.centroids:
-                    probes.add((tag, "c", key), self.world_point(c), self.world_normal(f, s), self.world_face(f))
+                    probes.add((tag, "c", key), tag, c, f, s)
 
     def store(self, kind, key, value, sigma):
         (self.known if kind == "v" else self.centroids)[key] = (value, sigma)
@@ -373,16 +389,20 @@ class ObjectMap:
 
     def luminances(self):
         """(nits, area) of the front-side corners, for the tone curve's key."""
-        nits, area = [], []
+        values, area, albedo = [], [], []
         for f in self.bm.faces:
             nk = nkey(f)
             a = f.calc_area() / 3.0
+            k = self.face_albedo(f)
             for v in f.verts:
                 got = self.known.get((1, vkey(v), nk))
                 if got is not None:
-                    nits.append(self.face_albedo(f) * float(LUMA @ got[0]) / math.pi)
+                    values.append(got[0])
                     area.append(a)
-        return nits, area
+                    albedo.append(k)
+        if not values:
+            return np.zeros(0), np.zeros(0)
+        return np.asarray(albedo) * (np.asarray(values).reshape(-1, 3) @ LUMA) / math.pi, np.asarray(area)
 
     def differs(self, tone, f, measured, corners, weight):
         """Whether a baked value differs from the value interpolated from `corners`
@@ -393,7 +413,7 @@ class ObjectMap:
         if abs(y - yi) <= NOISE_SIGMAS * math.sqrt(var):
             return False
         k = self.face_albedo(f) / math.pi
-        return abs(float(tone.levels(k * y)) - float(tone.levels(k * yi))) > self.tolerance
+        return abs(tone.level(k * y) - tone.level(k * yi)) > self.tolerance
 
     def decide(self, tone, min_edge):
         """Marks the candidate edges to split; returns them (in a fixed order)."""
@@ -488,12 +508,8 @@ def material_albedo(ob):
 
 def scene_tone_curve(maps):
     """The tone curve of the map so far: every object's front-side corners."""
-    nits, area = [], []
-    for om in maps:
-        a, b = om.luminances()
-        nits += a
-        area += b
-    return ToneCurve(nits, area)
+    parts = [om.luminances() for om in maps]
+    return ToneCurve(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
 
 
 def build(objects, back_names, opts):
@@ -526,7 +542,7 @@ def build(objects, back_names, opts):
         if len(probes) == 0:
             break
         t = time.time()
-        value, sigma = bake_probes(probes.points, probes.normals, probes.faces, opts["samples"], 1 + pass_index,
+        value, sigma = bake_probes(*probes.world(maps), opts["samples"], 1 + pass_index,
                                    probe_mat)
         dt = time.time() - t
         for (i, kind, key), v, s in zip(probes.keys, value, sigma):
@@ -592,17 +608,17 @@ def reduce_noise(maps, opts, material, seed):
             value, sigma = om.known[key]
             k, f, v = k_of[key[1:]]
             y, sy = float(LUMA @ value), float(LUMA @ sigma) / math.sqrt(gain[key])
-            err = abs(float(tone.levels(k * (y + sy))) - float(tone.levels(k * y)))
+            err = abs(tone.level(k * (y + sy)) - tone.level(k * y))
             if err <= target:
                 continue
             need = ((err / target) ** 2 - 1.0) * gain[key]   # in the vertex's own samples
             factor = next((x for x in NOISE_FACTORS if x >= need), NOISE_FACTORS[-1])
-            wanted[factor].add((i, key), om.world_point(v.co), om.world_normal(f, key[0]), om.world_face(f))
+            wanted[factor].add((i, key), i, v.co, f, key[0])
     for factor, probes in wanted.items():
         if len(probes) == 0:
             continue
         t = time.time()
-        value, sigma = bake_probes(probes.points, probes.normals, probes.faces, opts["samples"] * factor,
+        value, sigma = bake_probes(*probes.world(maps), opts["samples"] * factor,
                                    seed + factor, material)
         for (i, key), v, s in zip(probes.keys, value, sigma):
             maps[i].add_samples(key, v, s, float(factor))
