@@ -28,6 +28,11 @@ target_compile_definitions(lumitex_tests PRIVATE
 add_dependencies(lumitex_tests lumitex extern_draco)
 gtest_discover_tests(lumitex_tests DISCOVERY_TIMEOUT 60)
 
+# The illumination map's noise filter, on synthetic maps (numpy, no Blender);
+# labelled blender so the sanitizer pass, which cannot see into Python, skips it.
+add_test(NAME blender_map_filter COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/blender/test_map_filter.py)
+set_tests_properties(blender_map_filter PROPERTIES LABELS blender)
+
 # Blender round trips (ctest -L blender). scripts/test.sh installs Blender; a
 # machine without it gets one failing test that says so, not a silent pass.
 find_program(LUMITEX_BLENDER blender)

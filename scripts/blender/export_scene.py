@@ -2,19 +2,21 @@
 Cycles-baked illuminance in lux.
 
     blender -b SCENE.blend -P scripts/blender/export_scene.py -- OUT.gltf \
-        [--samples N] [--max-edge METRES] [--bounces N] [--threads N]
+        [--samples N] [--max-edge METRES] [--min-edge METRES] [--tolerance LEVELS]
+        [--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N]
 
-For every renderable mesh: modifiers applied, refined until no edge is longer
-than --max-edge (so the illumination map can resolve the light), triangulated;
-then Cycles bakes diffuse DIRECT + INDIRECT light (no COLOR) per face corner
-(corners meeting at a vertex on one plane are averaged),
-once with the normals as they are (the front side) and once flipped (the back
-side), converted to lux (lumitex_blender.py) and stored as the corner attributes
-ILLUMINANCE_FRONT / ILLUMINANCE_BACK, which Blender's glTF exporter writes as
-_ILLUMINANCE_FRONT / _ILLUMINANCE_BACK. Materials go out through the exporter
-(base colour and its image, emission) and are then completed for lumitex:
-emission strength into nits, transmission into extras.lumitex.ktd/kd. The .blend
-on disk is never modified.
+For every renderable mesh (modifiers applied): back sides are baked only where a
+light, an emitter or the camera can reach them (backs_to_bake); Cycles bakes
+diffuse DIRECT + INDIRECT light at probes and refines the mesh only where the
+light changes beyond --tolerance display levels and beyond the measured noise
+(imap.py, from a mesh with no edge longer than --max-edge down to --min-edge);
+the values and their standard errors are filtered within the noise, converted to
+lux and stored as the corner attributes ILLUMINANCE_FRONT / ILLUMINANCE_BACK (+
+_SIGMA), which Blender's glTF exporter writes as _ILLUMINANCE_FRONT / ... .
+Materials go out through the exporter (base colour and its image, emission) and
+are then completed for lumitex: emission strength into nits, diffuse
+transmission as KHR_materials_diffuse_transmission and extras.lumitex.kd/ktd.
+The .blend on disk is never modified. docs/BLENDER.md has the whole story.
 """
 import json
 import math
@@ -29,6 +31,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import imap  # noqa: E402
+import map_filter  # noqa: E402
 import lumitex_blender as lb  # noqa: E402
 
 USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
@@ -175,9 +178,9 @@ def store_map(ob, name, key_of, got):
     one vertex on one plane share a value; a crease keeps one per face) and `got`
     each group's (value, standard error) from the probes (imap.py: the three
     corners of a probe are independent estimates). One probe's error has two
-    degrees of freedom, so it is blended with the object's median relative error
-    times the value. The map is then filtered within that noise
-    (filter_within_noise), and lumitex's density rule counts no difference within
+    degrees of freedom, so its variance is averaged with its neighbours' on the
+    same plane (local_noise). The map is then filtered within that noise
+    (map_filter.py), and lumitex's density rule counts no difference within
     3 standard errors as detail (docs/USAGE.md). Returns (largest value, median
     relative standard error or None)."""
     me = ob.data
@@ -188,8 +191,11 @@ def store_map(ob, name, key_of, got):
     own = np.array([got[k][1] for k in keys], dtype=np.float64).reshape(-1, 3)
     positive = value > 0
     median_rel = float(np.median(own[positive] / value[positive])) if positive.any() else None
-    error = np.sqrt(0.5 * (own ** 2 + ((median_rel or 0.0) * value) ** 2))
-    value, error = filter_within_noise(me, key_of, index, value, error)
+    i, j = map_filter.neighbour_pairs(
+        [index[key_of[li]] for li in range(poly.loop_start, poly.loop_start + poly.loop_total)]
+        for poly in me.polygons)
+    error = map_filter.local_noise(own, i, j)
+    value, error = map_filter.filter_within_noise(value, error, i, j)
     g = np.array([index[k] for k in key_of], dtype=np.int64)
     rgb = value[g].ravel()
     err = error[g].ravel()
@@ -200,44 +206,6 @@ def store_map(ob, name, key_of, got):
         attr.data.foreach_set("vector", values.astype(np.float32))
     assert len(rgb) == 3 * n
     return float(rgb.max()) if len(rgb) else 0.0, median_rel
-
-
-FILTER_SIGMAS = 3.0   # neighbours within this many standard errors of the difference are the same light
-FILTER_PASSES = 2
-
-
-def filter_within_noise(me, key_of, index, value, error):
-    """Filters the map on the surface within its noise, so real edges stay: each
-    vertex (on one plane) averages with its neighbours on the same plane whose
-    values differ by at most FILTER_SIGMAS standard errors of the difference in
-    every channel, FILTER_PASSES times. A difference beyond the noise (a shadow
-    edge, a spot's rim) keeps the two sides apart; where nothing is noisy (a
-    noiseless direct light: standard error 0) nothing changes. The standard error
-    is divided by the square root of the number of values averaged, which holds for
-    the first pass; after it neighbours share values, so the second pass's
-    reduction is optimistic (lumitex then counts somewhat more as detail, the safe
-    direction)."""
-    pairs = set()
-    for poly in me.polygons:
-        g = [index[key_of[li]] for li in range(poly.loop_start, poly.loop_start + poly.loop_total)]
-        for a in range(len(g)):
-            for b in range(a + 1, len(g)):
-                if g[a] != g[b]:
-                    pairs.add((min(g[a], g[b]), max(g[a], g[b])))
-    if not pairs:
-        return value, error
-    e = np.array(sorted(pairs))
-    i = np.concatenate([e[:, 0], e[:, 1]])
-    j = np.concatenate([e[:, 1], e[:, 0]])
-    for _ in range(FILTER_PASSES):
-        same = np.all(np.abs(value[i] - value[j]) <= FILTER_SIGMAS * np.sqrt(error[i] ** 2 + error[j] ** 2), axis=1)
-        total = value.copy()
-        count = np.ones(len(value))
-        np.add.at(total, i[same], value[j[same]])
-        np.add.at(count, i[same], 1.0)
-        value = total / count[:, None]
-        error = error / np.sqrt(count)[:, None]
-    return value, error
 
 
 LUMA = (0.2126, 0.7152, 0.0722)

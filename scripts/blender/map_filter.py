@@ -1,0 +1,64 @@
+"""Filtering the illumination map within its measured noise (used by
+export_scene.py; numpy only, so tests/blender/test_map_filter.py runs it
+without Blender).
+
+A value group is one vertex on one plane: the corners there share a value and
+its standard error, per colour channel (lux)."""
+import numpy as np
+
+FILTER_SIGMAS = 3.0   # neighbours within this many standard errors of the difference are the same light
+FILTER_PASSES = 2
+
+
+def neighbour_pairs(faces):
+    """Both directions (i, j) of every pair of value groups that share a face;
+    `faces`: each face's value groups (corners meeting at a vertex on one plane
+    share a group)."""
+    pairs = set()
+    for g in faces:
+        for a in range(len(g)):
+            for b in range(a + 1, len(g)):
+                if g[a] != g[b]:
+                    pairs.add((min(g[a], g[b]), max(g[a], g[b])))
+    e = np.array(sorted(pairs), dtype=np.int64).reshape(-1, 2)
+    return np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
+
+
+def local_noise(own, i, j):
+    """Each value's standard error from its own variance and its neighbours'
+    (mean over the value and its neighbours on one plane): a probe's own error
+    has only two degrees of freedom, a neighbourhood of ~7 has ~14. The noise
+    stays local: a spot lit directly (a few per cent) keeps its low noise beside
+    a wall lit indirectly (15-20 %), so the filter does not flatten the spot's
+    peak as a noise estimate shared by the whole object did (it darkened
+    spot_room's spot by 0.2-0.5 levels, docs/BENCHMARKS.md)."""
+    var = own ** 2
+    total = var.copy()
+    count = np.ones(len(own))
+    np.add.at(total, i, var[j])
+    np.add.at(count, i, 1.0)
+    return np.sqrt(total / count[:, None])
+
+
+def filter_within_noise(value, error, i, j):
+    """Filters the map on the surface within its noise, so real edges stay: each
+    value group (a vertex on one plane) averages with its neighbours (i, j) whose
+    values differ by at most FILTER_SIGMAS standard errors of the difference in
+    every channel, FILTER_PASSES times. A difference beyond the noise (a shadow
+    edge, a spot's rim) keeps the two sides apart; where nothing is noisy (a
+    noiseless direct light: standard error 0) nothing changes. The standard error
+    is divided by the square root of the number of values averaged, which holds for
+    the first pass; after it neighbours share values, so the second pass's
+    reduction is optimistic (lumitex then counts somewhat more as detail, the safe
+    direction)."""
+    if len(i) == 0:
+        return value, error
+    for _ in range(FILTER_PASSES):
+        same = np.all(np.abs(value[i] - value[j]) <= FILTER_SIGMAS * np.sqrt(error[i] ** 2 + error[j] ** 2), axis=1)
+        total = value.copy()
+        count = np.ones(len(value))
+        np.add.at(total, i[same], value[j[same]])
+        np.add.at(count, i[same], 1.0)
+        value = total / count[:, None]
+        error = error / np.sqrt(count)[:, None]
+    return value, error

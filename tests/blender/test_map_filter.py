@@ -1,0 +1,105 @@
+#!/usr/bin/python3
+"""ctest map_filter: scripts/blender/map_filter.py on synthetic maps with known
+light and known noise (no Blender needed).
+
+The map is a planar grid of 1 cm triangles, 81 x 81 vertices. Each vertex's value
+is the mean of three independent estimates, as a probe gives, and its own
+standard error their spread (two degrees of freedom). The light: a wall lit
+indirectly at 200 lux with 20 % noise per vertex, a spot lit directly (a cone
+with a smooth peak of 20,000 lux, 2 % noise) and a shadow's edge (a step from
+200 to 20 lux, far above the noise)."""
+import os
+import sys
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "blender"))
+import map_filter  # noqa: E402
+
+N = 81
+
+
+def grid_faces():
+    faces = []
+    for y in range(N - 1):
+        for x in range(N - 1):
+            a, b, c, d = y * N + x, y * N + x + 1, (y + 1) * N + x, (y + 1) * N + x + 1
+            faces += [(a, b, d), (a, d, c)]
+    return faces
+
+
+def noisy(truth, rel, rng):
+    """(value, own standard error) of three estimates of `truth` with relative
+    standard error `rel` for their mean."""
+    draws = truth[None] * (1.0 + rel[None] * np.sqrt(3.0) * rng.standard_normal((3,) + truth.shape))
+    return draws.mean(axis=0), draws.std(axis=0, ddof=1) / np.sqrt(3.0)
+
+
+class MapFilter(unittest.TestCase):
+    def setUp(self):
+        self.i, self.j = map_filter.neighbour_pairs(grid_faces())
+        y, x = np.mgrid[0:N, 0:N]
+        self.x, self.y = x.ravel(), y.ravel()
+
+    def filtered(self, truth, rel, seed=1):
+        rng = np.random.default_rng(seed)
+        t = np.repeat(truth[:, None], 3, axis=1)
+        value, own = noisy(t, np.repeat(rel[:, None], 3, axis=1), rng)
+        error = map_filter.local_noise(own, self.i, self.j)
+        out, out_err = map_filter.filter_within_noise(value, error, self.i, self.j)
+        return value[:, 0], out[:, 0], out_err[:, 0]
+
+    def test_pairs_are_the_grid_edges_both_ways(self):
+        # 2 (N-1) N axis edges plus (N-1)^2 diagonals, each in both directions.
+        self.assertEqual(len(self.i), 2 * (2 * (N - 1) * N + (N - 1) ** 2))
+        self.assertFalse(np.any(self.i == self.j))
+
+    def test_noise_is_averaged_where_the_light_is_flat(self):
+        truth = np.full(N * N, 200.0)
+        before, after, err = self.filtered(truth, np.full(N * N, 0.2))
+        inner = (self.x > 2) & (self.x < N - 3) & (self.y > 2) & (self.y < N - 3)
+        ratio = np.std(before[inner] - 200.0) / np.std(after[inner] - 200.0)
+        # Two passes over ~7 neighbours: measured 3.7x here; 2x is the floor.
+        self.assertGreater(ratio, 2.0)
+        self.assertLess(abs(after[inner].mean() - 200.0), 2.0)
+        # The error it reports shrank too: 0.52x the true one here (the second
+        # pass's reduction is optimistic, map_filter.filter_within_noise). A
+        # probe's own two-degree-of-freedom errors alone would give 0.42x.
+        true_err = np.std(after[inner] - 200.0)
+        self.assertLess(np.median(err[inner]), 2.0 * true_err)
+        self.assertGreater(np.median(err[inner]), 0.47 * true_err)
+
+    def test_a_directly_lit_peak_keeps_its_height(self):
+        # A spot 20 cm wide on a wall lit at 200 lux: the spot's own noise (2 %)
+        # is what the filter may average over, not the wall's (20 %). Measured:
+        # the core moves by 0.14 %; with a noise estimate shared by the whole
+        # wall (the wall's median relative error times the value) by 2.1 %.
+        r2 = ((self.x - 40) ** 2 + (self.y - 40) ** 2) / 10.0 ** 2
+        spot = 20000.0 * np.exp(-r2)
+        truth = 200.0 + spot
+        rel = np.where(spot > 200.0, 0.02, 0.2)
+        _, after, _ = self.filtered(truth, rel)
+        core = r2 < 0.25
+        bias = (after[core] - truth[core]).mean() / truth[core].mean()
+        self.assertLess(abs(bias), 0.005, "the spot's core moved by %.2f %%" % (100 * bias))
+
+    def test_a_shadow_edge_stays_sharp(self):
+        truth = np.where(self.x < 40, 200.0, 20.0)
+        _, after, _ = self.filtered(truth, np.full(N * N, 0.05))
+        lit = (self.x == 39) & (self.y > 2) & (self.y < N - 3)
+        dark = (self.x == 40) & (self.y > 2) & (self.y < N - 3)
+        self.assertLess(abs(after[lit].mean() - 200.0), 4.0)
+        self.assertLess(abs(after[dark].mean() - 20.0), 0.4)
+
+    def test_a_noiseless_map_is_left_as_it_is(self):
+        truth = 500.0 + 3.0 * self.x + 0.5 * self.y ** 2
+        value = np.repeat(truth[:, None], 3, axis=1)
+        error = map_filter.local_noise(np.zeros_like(value), self.i, self.j)
+        out, out_err = map_filter.filter_within_noise(value, error, self.i, self.j)
+        np.testing.assert_array_equal(out, value)
+        np.testing.assert_array_equal(out_err, 0.0)
+
+
+if __name__ == "__main__":
+    unittest.main()
