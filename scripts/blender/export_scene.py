@@ -34,6 +34,8 @@ import imap  # noqa: E402
 import map_filter  # noqa: E402
 import lumitex_blender as lb  # noqa: E402
 
+BAKE_TILE_SIZE = 256   # pixels; measured 128: 1.9 s, 256: 1.8, 512: 1.8, 1024 and 2048: 2.6 (pass 0, indirect_room)
+
 USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
          "[--samples N] [--max-edge METRES] [--min-edge METRES] [--tolerance LEVELS] "
          "[--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N]")
@@ -359,6 +361,12 @@ def main():
     scene.cycles.diffuse_bounces = opts["bounces"]
     scene.cycles.glossy_bounces = 0
     scene.render.bake.target = 'VERTEX_COLORS'
+    # Cycles bakes a vertex-colour target tile by tile; with its default 2048
+    # pixel tiles both threads of a 2-core machine were busy only 1.5x as much
+    # as one (pass 0 of indirect_room: 2.6 s, 3.9 s on one thread); 256 pixel
+    # tiles bake it in 1.8 s, the same bytes (docs/BENCHMARKS.md).
+    scene.cycles.use_auto_tile = True
+    scene.cycles.tile_size = BAKE_TILE_SIZE
 
     t0 = time.time()
     depsgraph = bpy.context.evaluated_depsgraph_get()
