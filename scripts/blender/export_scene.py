@@ -93,6 +93,27 @@ def renderable_meshes(scene):
     return out
 
 
+def missing_images(objects):
+    """'material: image (path)' for every image texture of the objects' materials
+    whose file is neither on disk nor packed into the .blend."""
+    out = []
+    seen = set()
+    for ob in objects:
+        for slot in ob.material_slots:
+            m = slot.material
+            if m is None or not m.use_nodes or m.name in seen:
+                continue
+            seen.add(m.name)
+            for node in m.node_tree.nodes:
+                img = getattr(node, "image", None) if node.type == 'TEX_IMAGE' else None
+                if img is None or img.packed_file is not None or img.source not in ('FILE', 'SEQUENCE', 'TILED'):
+                    continue
+                path = bpy.path.abspath(img.filepath, library=img.library)
+                if not os.path.isfile(path):
+                    out.append("material %s: image %s (%s)" % (m.name, img.name, path))
+    return sorted(out)
+
+
 def make_real_mesh(ob, depsgraph):
     """Replaces the object's mesh by a single-user copy with its modifiers applied."""
     evaluated = ob.evaluated_get(depsgraph)
@@ -352,6 +373,11 @@ def main():
             elif node is not None and node.inputs["Metallic"].default_value >= 1.0:
                 warnings.append("material %s is fully metallic: Cycles bakes no diffuse light on it" % m.name)
 
+    missing = missing_images(objects)
+    if missing:
+        lb.fail("%s: image file(s) not found: %s. Cycles would bake them magenta and the light they "
+                "reflect would be wrong; put the files where the .blend expects them or pack them "
+                "(File > External Data > Pack Resources)" % (blend_path, "; ".join(missing)))
     if not lit_by_anything(scene, objects):
         lb.fail("nothing lights %s: no light with power, no emitting material on a renderable mesh and a black "
                 "world; Cycles would bake 0 lux everywhere" % blend_path)

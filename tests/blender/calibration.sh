@@ -28,3 +28,23 @@ grep -q "lumitex-blender: error: nothing lights" "$work/unlit.log" || { echo "FA
 [ "$rc" -eq 1 ] || { echo "FAIL: an unlit scene exited $rc, not 1"; exit 1; }
 [ ! -e "$work/unlit.gltf" ] || { echo "FAIL: an unlit scene left $work/unlit.gltf"; exit 1; }
 echo "unlit scene refused: $(grep -o 'nothing lights.*' "$work/unlit.log" | head -1)"
+# Bad input: an image texture whose file is gone would be baked magenta (Cycles'
+# missing-image colour) without a word; it must be an error naming the file.
+set +e
+blender -b "$work/calibration.blend" --python-expr "
+import bpy
+m = bpy.data.materials['coloured']
+img = bpy.data.images.new('wood', 4, 4)
+img.source = 'FILE'
+img.filepath = '//no_such_wood.png'
+tex = m.node_tree.nodes.new('ShaderNodeTexImage')
+tex.image = img
+m.node_tree.links.new(tex.outputs['Color'], next(n for n in m.node_tree.nodes if n.type == 'BSDF_PRINCIPLED').inputs['Base Color'])
+" -P "$repo/scripts/blender/export_scene.py" -- "$work/noimage.gltf" --samples 4 > "$work/noimage.log" 2>&1
+rc=$?
+set -e
+grep -q "lumitex-blender: error: .*image file(s) not found: material coloured: image wood (.*no_such_wood.png)" "$work/noimage.log" \
+  || { echo "FAIL: no 'image file(s) not found' error for a missing texture (exit $rc)"; tail -5 "$work/noimage.log"; exit 1; }
+[ "$rc" -eq 1 ] || { echo "FAIL: a missing texture exited $rc, not 1"; exit 1; }
+[ ! -e "$work/noimage.gltf" ] || { echo "FAIL: a missing texture left $work/noimage.gltf"; exit 1; }
+echo "missing texture refused: $(grep -o 'image file(s) not found.*' "$work/noimage.log" | head -1 | cut -c1-120)"
