@@ -41,6 +41,7 @@ fit of the piecewise-linear map to the vertices, the unsplit edges' midpoints an
 the centroids.
 """
 import math
+import struct
 import time
 
 import bpy
@@ -53,6 +54,7 @@ PROBE_OFFSET = 2e-5     # metres above the surface (at least 100 float32 steps o
 PROBE_SIZE = 2e-5       # metres: the probe triangle's legs
 NOISE_SIGMAS = 3.0      # a difference within this many standard errors is noise
 LUMA = np.array([0.2126, 0.7152, 0.0722])
+_F32 = struct.Struct("f")
 
 
 class Probes:
@@ -198,11 +200,16 @@ def vkey(v):
     return (v.co.x, v.co.y, v.co.z)
 
 
-def midpoint_key(e):
-    a = np.array(e.verts[0].co, dtype=np.float32)
-    b = np.array(e.verts[1].co, dtype=np.float32)
-    m = (a + b) * np.float32(0.5)
-    return (float(m[0]), float(m[1]), float(m[2]))
+def f32(x):
+    """x rounded to float32."""
+    return _F32.unpack(_F32.pack(x))[0]
+
+
+def midpoint_key(a, b):
+    """The float32 midpoint of two vertex keys, as bmesh computes a split edge's
+    new vertex: (a + b) * 0.5 in float32 (a + b of two float32 values is exact
+    in a Python float, or rounds where float32 rounds the same way)."""
+    return (f32(a[0] + b[0]) * 0.5, f32(a[1] + b[1]) * 0.5, f32(a[2] + b[2]) * 0.5)
 
 
 def nkey(f):
@@ -210,8 +217,7 @@ def nkey(f):
     return (round(n.x * 1e4), round(n.y * 1e4), round(n.z * 1e4))
 
 
-def edge_key(e):
-    a, b = vkey(e.verts[0]), vkey(e.verts[1])
+def ordered(a, b):
     return (a, b) if a <= b else (b, a)
 
 
@@ -231,6 +237,8 @@ class ObjectMap:
         bmesh.ops.triangulate(self.bm, faces=self.bm.faces[:], quad_method='BEAUTY', ngon_method='BEAUTY')
         self.coarse_refine(max_edge)
         self.bm.normal_update()
+        self.bm.verts.index_update()
+        self.vk = [vkey(v) for v in self.bm.verts]   # vertex keys by index (a key costs a Vector)
         self.known = {}                     # (side, vkey, nkey) -> (value, sigma)
         self.samples = {}                   # vertex key -> samples behind it, in --samples (1 if absent)
         self.centroids = {}                 # (side, face vkeys, nkey) -> (value, sigma)
@@ -239,6 +247,13 @@ class ObjectMap:
         self.cand_faces = list(self.bm.faces)
         self.probes_baked = 0
         self.splits = 0
+        self.lum = None                     # luminances(), until the mesh or its values change
+
+    def ekey(self, e):
+        return ordered(self.vk[e.verts[0].index], self.vk[e.verts[1].index])
+
+    def mid(self, e):
+        return midpoint_key(self.vk[e.verts[0].index], self.vk[e.verts[1].index])
 
     def world_length(self, e):
         a, b = e.verts[0].co, e.verts[1].co
@@ -259,18 +274,18 @@ class ObjectMap:
             nk = nkey(f)
             for v in f.verts:
                 for s in self.sides:
-                    key = (s, vkey(v), nk)
+                    key = (s, self.vk[v.index], nk)
                     if key not in self.known:
                         probes.add((tag, "v", key), tag, v.co, f, s)
 
     def request_candidates(self, probes, tag, min_edge):
         for e in self.cand_edges:
-            if not e.is_valid or edge_key(e) in self.settled:
+            if not e.is_valid or self.ekey(e) in self.settled:
                 continue
             if self.world_length(e) < 2 * min_edge:
-                self.settled.add(edge_key(e))
+                self.settled.add(self.ekey(e))
                 continue
-            mk = midpoint_key(e)
+            mk = self.mid(e)
             for f in e.link_faces:
                 for s in self.sides:
                     key = (s, mk, nkey(f))
@@ -280,7 +295,7 @@ class ObjectMap:
             if not f.is_valid:
                 continue
             c = [sum(v.co[j] for v in f.verts) / len(f.verts) for j in range(3)]
-            ck = tuple(sorted(vkey(v) for v in f.verts))
+            ck = tuple(sorted(self.vk[v.index] for v in f.verts))
             for s in self.sides:
                 key = (s, ck, nkey(f))
                 if key not in self.centroids:
@@ -289,6 +304,7 @@ class ObjectMap:
     def store(self, kind, key, value, sigma):
         (self.known if kind == "v" else self.centroids)[key] = (value, sigma)
         self.probes_baked += 1
+        self.lum = None
 
     def used_keys(self):
         """The (side, vertex, normal) keys the refined mesh's corners use."""
@@ -297,7 +313,7 @@ class ObjectMap:
             nk = nkey(f)
             for v in f.verts:
                 for s in self.sides:
-                    out.add((s, vkey(v), nk))
+                    out.add((s, self.vk[v.index], nk))
         return out
 
     def add_samples(self, key, value, sigma, weight):
@@ -308,6 +324,7 @@ class ObjectMap:
         w1 = weight / (n0 + weight)
         self.known[key] = (w0 * v0 + w1 * value, np.sqrt((w0 * s0) ** 2 + (w1 * sigma) ** 2))
         self.samples[key] = n0 + weight
+        self.lum = None
 
     def pool(self, apply):
         """Every probe that still describes the final mesh counts: the midpoint of an
@@ -330,24 +347,24 @@ class ObjectMap:
         obs_idx, obs_val = [], []
         seen = set()
         for e in self.bm.edges:
-            mk = midpoint_key(e)
+            mk = self.mid(e)
             for f in e.link_faces:
                 nk = nkey(f)
                 for s in self.sides:
                     m = self.known.get((s, mk, nk))
-                    a = index.get((s, vkey(e.verts[0]), nk))
-                    b = index.get((s, vkey(e.verts[1]), nk))
+                    a = index.get((s, self.vk[e.verts[0].index], nk))
+                    b = index.get((s, self.vk[e.verts[1].index], nk))
                     if m is None or a is None or b is None or (s, mk, nk) in seen:
                         continue
                     seen.add((s, mk, nk))
                     obs_idx.append((a, b, -1))
                     obs_val.append(m[0])
         for f in self.bm.faces:
-            ck = tuple(sorted(vkey(v) for v in f.verts))
+            ck = tuple(sorted(self.vk[v.index] for v in f.verts))
             nk = nkey(f)
             for s in self.sides:
                 c = self.centroids.get((s, ck, nk))
-                ids = [index.get((s, vkey(v), nk)) for v in f.verts]
+                ids = [index.get((s, self.vk[v.index], nk)) for v in f.verts]
                 if c is not None and None not in ids and len(ids) == 3:
                     obs_idx.append(tuple(ids))
                     obs_val.append(c[0])
@@ -382,6 +399,7 @@ class ObjectMap:
             x = np.where(free[:, None], rhs / diag[:, None], p)
         for i, key in enumerate(keys):
             self.known[key] = (np.maximum(x[i], 0.0), sig[i] / math.sqrt(gain[i]))
+        self.lum = None
         return {key: float(gain[i]) for i, key in enumerate(keys)}
 
     def face_albedo(self, f):
@@ -389,13 +407,18 @@ class ObjectMap:
 
     def luminances(self):
         """(nits, area) of the front-side corners, for the tone curve's key."""
+        if self.lum is None:
+            self.lum = self.compute_luminances()
+        return self.lum
+
+    def compute_luminances(self):
         values, area, albedo = [], [], []
         for f in self.bm.faces:
             nk = nkey(f)
             a = f.calc_area() / 3.0
             k = self.face_albedo(f)
             for v in f.verts:
-                got = self.known.get((1, vkey(v), nk))
+                got = self.known.get((1, self.vk[v.index], nk))
                 if got is not None:
                     values.append(got[0])
                     area.append(a)
@@ -419,30 +442,30 @@ class ObjectMap:
         """Marks the candidate edges to split; returns them (in a fixed order)."""
         to_split = {}
         for e in self.cand_edges:
-            if not e.is_valid or edge_key(e) in self.settled:
+            if not e.is_valid or self.ekey(e) in self.settled:
                 continue
-            mk = midpoint_key(e)
+            mk = self.mid(e)
             split = False
             for f in e.link_faces:
                 nk = nkey(f)
                 for s in self.sides:
                     m = self.known.get((s, mk, nk))
-                    a = self.known.get((s, vkey(e.verts[0]), nk))
-                    b = self.known.get((s, vkey(e.verts[1]), nk))
+                    a = self.known.get((s, self.vk[e.verts[0].index], nk))
+                    b = self.known.get((s, self.vk[e.verts[1].index], nk))
                     if m is not None and a is not None and b is not None and self.differs(tone, f, m, [a, b], 0.5):
                         split = True
             if split:
                 to_split[e] = None
             else:
-                self.settled.add(edge_key(e))
+                self.settled.add(self.ekey(e))
         for f in self.cand_faces:
             if not f.is_valid:
                 continue
-            ck = tuple(sorted(vkey(v) for v in f.verts))
+            ck = tuple(sorted(self.vk[v.index] for v in f.verts))
             nk = nkey(f)
             for s in self.sides:
                 c = self.centroids.get((s, ck, nk))
-                corners = [self.known.get((s, vkey(v), nk)) for v in f.verts]
+                corners = [self.known.get((s, self.vk[v.index], nk)) for v in f.verts]
                 if c is None or any(x is None for x in corners):
                     continue
                 if self.differs(tone, f, c, corners, 1.0 / len(corners)):
@@ -477,12 +500,15 @@ class ObjectMap:
                               quad_method='BEAUTY', ngon_method='BEAUTY')
         self.bm.normal_update()
         self.bm.verts.ensure_lookup_table()
+        self.bm.verts.index_update()
         new_verts = self.bm.verts[before:]
+        self.vk.extend(vkey(v) for v in new_verts)
+        self.lum = None
         edges_next = {}     # insertion-ordered: the same probes in the same order every run
         for v in new_verts:
             for f in v.link_faces:
                 for e in f.edges:
-                    if edge_key(e) not in self.settled:
+                    if self.ekey(e) not in self.settled:
                         edges_next[e] = True
         # Centroids only in the first pass: a light feature can hide inside a
         # coarse triangle, but once the mesh is refined around it the new
