@@ -3,7 +3,7 @@ Cycles-baked illuminance in lux.
 
     blender -b SCENE.blend -P scripts/blender/export_scene.py -- OUT.gltf \
         [--samples N] [--max-edge METRES] [--min-edge METRES] [--tolerance LEVELS]
-        [--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N]
+        [--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N] [--seed N]
 
 For every renderable mesh (modifiers applied): back sides are baked only where a
 light, an emitter or the camera can reach them (backs_to_bake); Cycles bakes
@@ -38,18 +38,19 @@ BAKE_TILE_SIZE = 256   # pixels; measured 128: 1.9 s, 256: 1.8, 512: 1.8, 1024 a
 
 USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
          "[--samples N] [--max-edge METRES] [--min-edge METRES] [--tolerance LEVELS] "
-         "[--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N]")
+         "[--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N] [--seed N]")
 
 
 def parse(args):
     opts = {"out": None, "samples": 128, "max_edge": 0.5, "min_edge": 0.05, "tolerance": 2.0,
-            "max_points": 200000, "max_passes": 12, "noise_target": 0.0, "bounces": 4, "threads": 0}
+            "max_points": 200000, "max_passes": 12, "noise_target": 0.0, "bounces": 4, "threads": 0,
+            "seed": 0}
     reals = ("max_edge", "min_edge", "tolerance", "noise_target")  # the rest are whole numbers
     i = 0
     while i < len(args):
         a = args[i]
         if a in ("--samples", "--max-edge", "--min-edge", "--tolerance", "--max-points", "--max-passes",
-                 "--noise-target", "--bounces", "--threads"):
+                 "--noise-target", "--bounces", "--threads", "--seed"):
             if i + 1 >= len(args):
                 lb.fail("%s needs a value\n%s" % (a, USAGE), 2)
             try:
@@ -63,7 +64,7 @@ def parse(args):
                                                         else "length in metres"), 2)
                 opts[key] = v
             else:
-                if v != int(v) or v < (0 if key in ("bounces", "threads", "max_passes") else 1):
+                if v != int(v) or v < (0 if key in ("bounces", "threads", "max_passes", "seed") else 1):
                     lb.fail("%s takes a whole number%s" % (a, "" if key != "samples" else " >= 1"), 2)
                 opts[key] = int(v)
             i += 2

@@ -568,7 +568,7 @@ def build(objects, back_names, opts):
         if len(probes) == 0:
             break
         t = time.time()
-        value, sigma = bake_probes(*probes.world(maps), opts["samples"], 1 + pass_index,
+        value, sigma = bake_probes(*probes.world(maps), opts["samples"], 1 + pass_index + 1000 * opts["seed"],
                                    probe_mat)
         dt = time.time() - t
         for (i, kind, key), v, s in zip(probes.keys, value, sigma):
@@ -589,7 +589,7 @@ def build(objects, back_names, opts):
                "%d new vertices" % (pass_index, len(probes), dt, missing, split))
         if split == 0 or pass_index + 1 >= opts["max_passes"]:
             refining = False  # one more pass bakes the new vertices' missing values, if any
-    noise = reduce_noise(maps, opts, probe_mat, len(passes) + 1)
+    noise = reduce_noise(maps, opts, probe_mat, len(passes) + 1 + 1000 * opts["seed"])
     total += noise["points"]
     gains = []
     for om in maps:
