@@ -44,6 +44,8 @@ const std::vector<Option>& options() {
        [](CliOptions& o, const std::string& v) { return integer("--atlas-size", v, 64, 16384, &o.settings.pack.atlas_size); }},
       {"--gutter", "N", "texels each chart keeps around it, filled from its own texels, 0..64 (default 2)",
        [](CliOptions& o, const std::string& v) { return integer("--gutter", v, 0, 64, &o.settings.pack.gutter); }},
+      {"--mip-levels", "K", "keep charts apart in a viewer's mip chain down to level K, or to where a chart is 4 texels wide, 0..6 (default 3; 0: the level-0 gutter only)",
+       [](CliOptions& o, const std::string& v) { return integer("--mip-levels", v, 0, 6, &o.settings.pack.mip_levels); }},
       {"--texels-per-metre", "X", "lowest texel density of any chart (default 0: chosen per chart from the scene)",
        [](CliOptions& o, const std::string& v) { return number("--texels-per-metre", v, 0, 1e9, &o.settings.density.min_texels_per_metre); }},
       {"--density-scale", "F", "multiply every chart's automatic density by F (default 1; for speed/error trade-offs)",
@@ -314,7 +316,8 @@ StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
   if (o.baseline && fc) return Status::error("--baseline vertex-color compares tone mapping; it takes no --false-color");
   if (o.settings.density.min_texels_per_metre > o.settings.density.max_texels_per_metre)
     return Status::error("--texels-per-metre is above --max-texels-per-metre");
-  if (o.settings.pack.atlas_size <= 2 * o.settings.pack.gutter + 1) return Status::error("--gutter leaves no room in --atlas-size");
+  if (o.settings.pack.atlas_size <= max_rect_overhead(o.settings.pack) + 1)
+    return Status::error("--gutter and --mip-levels leave no room in --atlas-size");
   return o;
 }
 

@@ -6,10 +6,12 @@
 #include <optional>
 
 #include "exporter/gutter.h"
+#include "exporter/pack.h"
 
 namespace lumitex {
 
-std::vector<FixedTriangle> chart_triangles_fixed(const Chart& c, int gutter) {
+std::vector<FixedTriangle> chart_triangles_fixed(const Chart& c) {
+  const int gutter = c.gutter;
   std::vector<FixedTriangle> out(c.triangles.size());
   const double d = c.texels_per_metre;
   for (size_t t = 0; t < c.triangles.size(); ++t)
@@ -183,10 +185,11 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
 
 }  // namespace
 
-void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& c, int gutter, BakeQuantity quantity,
+void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& c, BakeQuantity quantity,
                        ChartTexels* out) {
-  const int W = (c.rotated ? c.height_px : c.width_px) + 2 * gutter;
-  const int H = (c.rotated ? c.width_px : c.height_px) + 2 * gutter;
+  const int gutter = c.gutter;
+  const int W = chart_rect_width(c);
+  const int H = chart_rect_height(c);
   out->width = W;
   out->height = H;
   out->value.assign(size_t(W) * H, glm::vec3(0.0f));
@@ -204,7 +207,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
     out->owned = 1;
     return;
   }
-  std::vector<FixedTriangle> fixed = chart_triangles_fixed(c, gutter);
+  std::vector<FixedTriangle> fixed = chart_triangles_fixed(c);
   std::vector<size_t> degenerate;  // triangles with area in space but none at 1/256 texel
 
   for (size_t t = 0; t < c.triangles.size(); ++t) {

@@ -18,7 +18,7 @@ namespace lumitex {
 // A chart's triangles in texel coordinates of its own rectangle (gutter
 // included), snapped to the rasterizer's grid. Output texture coordinates come
 // from the same snapped values, so what a viewer samples is what was baked.
-std::vector<FixedTriangle> chart_triangles_fixed(const Chart& chart, int gutter);
+std::vector<FixedTriangle> chart_triangles_fixed(const Chart& chart);
 
 // The values of a chart's rectangle before mapping to display values.
 struct ChartTexels {
@@ -29,8 +29,8 @@ struct ChartTexels {
 };
 enum TexelState : uint8_t { kEmpty = 0, kOwned = 1, kEdge = 2 };
 
-void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& chart, int gutter,
-                       BakeQuantity quantity, ChartTexels* out);
+void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& chart, BakeQuantity quantity,
+                       ChartTexels* out);
 
 // How baked values become 8-bit sRGB.
 struct DisplayMapping {

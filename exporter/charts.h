@@ -44,6 +44,8 @@ struct Chart {
   int atlas = -1;
   int x = 0, y = 0;        // top-left of the chart's rectangle (gutter included) in the atlas
   bool rotated = false;    // rotated by 90 degrees in the atlas
+  int gutter = 0;          // texels from the rectangle's left and top edges to the chart's texels
+  int align = 1;           // the rectangle's position and size are multiples of this (mip safety)
 };
 
 enum ClampFlags : uint32_t {

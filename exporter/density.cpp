@@ -105,7 +105,7 @@ constexpr double kMinSplitTexels = 64.0 * 64.0;
 
 void choose_densities(const Scene& scene, const Surface& surface, const DensitySettings& st, bool illum,
                       const DisplayScalar& display, std::vector<Chart>& charts, DensityStats* stats) {
-  const int usable = st.atlas_size - 2 * st.gutter;
+  const int usable = st.atlas_size - st.rect_overhead;
   std::vector<Chart> pending;
   pending.swap(charts);
   // Charts are processed in order; a split chart's halves go to the back of the

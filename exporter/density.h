@@ -32,7 +32,7 @@ struct DensitySettings {
   double tolerance = 2.0 / 255.0;        // --detail-tolerance, in display units (sRGB-encoded [0,1])
   double scale = 1.0;                    // --density-scale: multiplies what the scene needs (trade-off sweeps)
   int atlas_size = 2048;
-  int gutter = 2;
+  int rect_overhead = 4;  // texels a chart's atlas rectangle adds to its extent at most (pack.h, max_rect_overhead)
 };
 
 struct DensityStats {

@@ -64,13 +64,19 @@ struct Skyline {
   }
 };
 
+// The gutter a chart kept apart to `level` needs (pack.h).
+int mip_gutter(int level, int gutter) { return level > 0 ? std::max(gutter, 1 << (level - 1)) : gutter; }
+
 // Packs the given charts into atlases of `size`; returns the number of atlases,
-// or -1 if `max_atlases` would be exceeded.
-int pack_into(std::vector<Chart>& charts, const std::vector<uint32_t>& order, int size, int gutter, int max_atlases) {
+// or -1 if `max_atlases` would be exceeded. `order` lists the charts by
+// non-increasing alignment, so every skyline coordinate (a sum of rectangle
+// sides that are multiples of the alignments placed so far) is a multiple of
+// the current chart's alignment: placements are aligned without searching.
+int pack_into(std::vector<Chart>& charts, const std::vector<uint32_t>& order, int size, int max_atlases) {
   std::vector<Skyline> atlases;
   for (uint32_t ci : order) {
     Chart& c = charts[ci];
-    int w = c.width_px + 2 * gutter, h = c.height_px + 2 * gutter;
+    int w = round_up(c.width_px + 2 * c.gutter, c.align), h = round_up(c.height_px + 2 * c.gutter, c.align);
     bool placed = false;
     for (size_t a = 0; a < atlases.size() && !placed; ++a) {
       Skyline::Spot s0 = atlases[a].find(w, h);
@@ -97,17 +103,39 @@ int pack_into(std::vector<Chart>& charts, const std::vector<uint32_t>& order, in
 
 }  // namespace
 
+int chart_mip_level(const Chart& c, const PackSettings& st) {
+  int k = 0;
+  const int side = std::min(c.width_px, c.height_px);
+  while (k < st.mip_levels && (side >> (k + 1)) >= kMipMinTexels) ++k;
+  return k;
+}
+
+void set_chart_margins(Chart& c, const PackSettings& st) {
+  const int k = chart_mip_level(c, st);
+  c.gutter = mip_gutter(k, st.gutter);
+  c.align = 1 << k;
+}
+
+int max_rect_overhead(const PackSettings& st) {
+  int worst = 0;
+  for (int k = 0; k <= std::max(st.mip_levels, 0); ++k) worst = std::max(worst, 2 * mip_gutter(k, st.gutter) + (1 << k) - 1);
+  return worst;
+}
+
 PackResult pack_charts(std::vector<Chart>& charts, const PackSettings& st) {
-  // Largest first: by longer side, then shorter side, then input order.
+  for (Chart& c : charts) set_chart_margins(c, st);
+  // Coarsest alignment first (pack_into relies on it), then largest first: by
+  // longer side, then shorter side, then input order.
   std::vector<uint32_t> order(charts.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    if (charts[a].align != charts[b].align) return charts[a].align > charts[b].align;
     int la = std::max(charts[a].width_px, charts[a].height_px), lb = std::max(charts[b].width_px, charts[b].height_px);
     if (la != lb) return la > lb;
     int sa = std::min(charts[a].width_px, charts[a].height_px), sb = std::min(charts[b].width_px, charts[b].height_px);
     return sa > sb;
   });
-  int n = pack_into(charts, order, st.atlas_size, st.gutter, 0);
+  int n = pack_into(charts, order, st.atlas_size, 0);
   PackResult r;
   r.atlas_sizes.assign(std::max(n, 0), st.atlas_size);
   if (n > 0 && st.shrink_last) {
@@ -122,8 +150,8 @@ PackResult pack_charts(std::vector<Chart>& charts, const PackSettings& st) {
     for (int s = st.atlas_size / 2; s >= 4; s /= 2) {
       bool fits = true;
       for (uint32_t ci : sub)
-        if (std::max(charts[ci].width_px, charts[ci].height_px) + 2 * st.gutter > s) { fits = false; break; }
-      if (!fits || pack_into(charts, sub, s, st.gutter, 1) != 1) break;
+        if (std::max(chart_rect_width(charts[ci]), chart_rect_height(charts[ci])) > s) { fits = false; break; }
+      if (!fits || pack_into(charts, sub, s, 1) != 1) break;
       size = s;
       for (size_t k = 0; k < sub.size(); ++k) saved[k] = charts[sub[k]];
     }
@@ -133,7 +161,7 @@ PackResult pack_charts(std::vector<Chart>& charts, const PackSettings& st) {
   r.utilisation.assign(r.atlas_sizes.size(), 0.0);
   double used = 0, total = 0;
   for (const Chart& c : charts)
-    r.utilisation[c.atlas] += double(chart_rect_width(c, st.gutter)) * chart_rect_height(c, st.gutter);
+    r.utilisation[c.atlas] += double(chart_rect_width(c)) * chart_rect_height(c);
   for (size_t a = 0; a < r.atlas_sizes.size(); ++a) {
     double area = double(r.atlas_sizes[a]) * r.atlas_sizes[a];
     used += r.utilisation[a];

@@ -9,9 +9,16 @@ namespace lumitex {
 
 struct PackSettings {
   int atlas_size = 2048;  // --atlas-size, texels per side
-  int gutter = 2;         // --gutter: each chart owns a ring this wide, so charts are >= 2*gutter apart
+  int gutter = 2;         // --gutter: each chart owns a ring at least this wide, so charts are >= 2*gutter apart
+  // --mip-levels: a chart's texels stay apart from every other chart's down to
+  // this level of the mip chain a viewer builds (box-filtered halvings), or to
+  // the level where the chart is kMipMinTexels wide if that comes first.
+  int mip_levels = 3;
   bool shrink_last = true;  // the last atlas shrinks to the smallest power of two that holds its charts
 };
+
+// A chart narrower than this at a mip level is not kept apart there.
+constexpr int kMipMinTexels = 4;
 
 struct PackResult {
   std::vector<int> atlas_sizes;      // side of each atlas, texels
@@ -23,8 +30,30 @@ struct PackResult {
 // texel size (choose_densities) and fit an atlas with their gutter.
 PackResult pack_charts(std::vector<Chart>& charts, const PackSettings& settings);
 
-// Rectangle of a chart in its atlas, gutter included.
-inline int chart_rect_width(const Chart& c, int gutter) { return (c.rotated ? c.height_px : c.width_px) + 2 * gutter; }
-inline int chart_rect_height(const Chart& c, int gutter) { return (c.rotated ? c.width_px : c.height_px) + 2 * gutter; }
+// Mip safety. A viewer's bilinear tap at mip level k, at a point x (level-0
+// texels), reads the level-k texels floor(x / 2^k - 1/2) and the one after,
+// each the box-filtered average of a 2^k x 2^k block. In a rectangle aligned to
+// 2^K in position and size, every such block at a level k <= K lies inside one
+// rectangle, and the taps stay inside the chart's own while x is at least
+// 2^(k-1) from its edges. So a chart aligned to 2^K with a gutter of
+// max(--gutter, 2^(K-1)) of its own (filled) values is read alone at every
+// level k <= K. (Unaligned, the gutter would have to be 1.5 * 2^K.)
+// The level K a chart is kept apart to (0: only the level-0 gutter).
+int chart_mip_level(const Chart& c, const PackSettings& settings);
+// Sets c.gutter and c.align for that level.
+void set_chart_margins(Chart& c, const PackSettings& settings);
+// The most texels a chart's rectangle adds to its larger extent (both gutters
+// and the rounding to its alignment): choose_densities keeps charts this much
+// smaller than an atlas.
+int max_rect_overhead(const PackSettings& settings);
+
+// Rectangle of a chart in its atlas (gutters and alignment included).
+inline int round_up(int v, int a) { return (v + a - 1) / a * a; }
+inline int chart_rect_width(const Chart& c) {
+  return round_up((c.rotated ? c.height_px : c.width_px) + 2 * c.gutter, c.align);
+}
+inline int chart_rect_height(const Chart& c) {
+  return round_up((c.rotated ? c.width_px : c.height_px) + 2 * c.gutter, c.align);
+}
 
 }  // namespace lumitex

@@ -46,11 +46,11 @@ DensitySummary summarize(std::vector<double> v) {
 
 std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const Surface& surface,
                                                      const std::vector<Chart>& charts,
-                                                     const std::vector<int>& atlas_sizes, int gutter) {
+                                                     const std::vector<int>& atlas_sizes) {
   // Primitives keyed by (node, atlas, side), in key order.
   std::map<std::tuple<int, int, int>, OutputPrimitive> by_key;
   for (const Chart& c : charts) {
-    std::vector<FixedTriangle> fixed = chart_triangles_fixed(c, gutter);
+    std::vector<FixedTriangle> fixed = chart_triangles_fixed(c);
     const double inv = 1.0 / (double(atlas_sizes[c.atlas]) * double(kSubpixel));
     // Inside a chart a source vertex has one chart position, so vertices the
     // source shares stay shared; across charts (seams) they are duplicated.
@@ -147,7 +147,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   progress("density", 0.0);
   DensitySettings ds = settings.density;
   ds.atlas_size = settings.pack.atlas_size;
-  ds.gutter = settings.pack.gutter;
+  ds.rect_overhead = max_rect_overhead(settings.pack);
   DensityStats dstats;
   choose_densities(scene, surface, ds, illum, display, charts, &dstats);
   rep.charts = charts.size();
@@ -202,7 +202,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
     tbb::parallel_for(size_t(0), by_atlas[a].size(), [&](size_t k) {
       const Chart& c = charts[by_atlas[a][k]];
       ChartTexels tx;
-      bake_chart_values(scene, surface, c, settings.pack.gutter, quantity, &tx);
+      bake_chart_values(scene, surface, c, quantity, &tx);
       if (!baked.empty())  // each chart writes only its own rectangle
         for (int y = 0; y < tx.height; ++y)
           for (int x = 0; x < tx.width; ++x)
@@ -238,7 +238,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
 
   // 7. Output meshes with atlas texture coordinates.
   progress("meshes", 0.0);
-  out.primitives = build_output_primitives(scene, surface, charts, out.atlas_sizes, settings.pack.gutter);
+  out.primitives = build_output_primitives(scene, surface, charts, out.atlas_sizes);
   clock.lap("meshes");
 
   // 8. Simplification: the texels are baked, so fewer triangles can show them.

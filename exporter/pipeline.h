@@ -24,7 +24,7 @@ namespace lumitex {
 
 struct ExportSettings {
   ChartSettings charts;
-  DensitySettings density;      // atlas_size and gutter are copied from `pack`
+  DensitySettings density;      // atlas_size and rect_overhead are set from `pack`
   PackSettings pack;
   ToneMapSettings tone;
   SimplifySettings simplify;    // stage 8: fewer triangles showing the same texels
@@ -83,6 +83,6 @@ SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_
 // The output meshes of placed charts (the last stage), in a fixed order.
 std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const Surface& surface,
                                                      const std::vector<Chart>& charts,
-                                                     const std::vector<int>& atlas_sizes, int gutter);
+                                                     const std::vector<int>& atlas_sizes);
 
 }  // namespace lumitex

@@ -27,11 +27,12 @@ void expect_usage_error(std::vector<const char*> args, const char* part) {
 
 TEST(Cli, ParsesOptions) {
   StatusOr<CliOptions> r = parse({"export", "in.gltf", "-o", "out", "--atlas-size", "1024", "--gutter=3", "--tonemap", "aces",
-                                  "--exposure", "0.5", "--threads", "2", "--quiet"});
+                                  "--exposure", "0.5", "--threads", "2", "--quiet", "--mip-levels", "2"});
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(r.value().input, "in.gltf");
   EXPECT_EQ(r.value().settings.pack.atlas_size, 1024);
   EXPECT_EQ(r.value().settings.pack.gutter, 3);
+  EXPECT_EQ(r.value().settings.pack.mip_levels, 2);
   EXPECT_EQ(r.value().settings.tone.op, ToneOperator::Aces);
   EXPECT_DOUBLE_EQ(r.value().settings.tone.exposure, 0.5);
   EXPECT_EQ(r.value().settings.threads, 2);
@@ -47,6 +48,8 @@ TEST(Cli, UsageErrors) {
   expect_usage_error({"export", "in.gltf", "-o", "out", "--atlas-size", "100000"}, "--atlas-size");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--tonemap", "filmic"}, "--tonemap takes");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--gutter"}, "--gutter needs a value");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--mip-levels", "7"}, "--mip-levels");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--atlas-size", "64", "--gutter", "30"}, "leave no room");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--quiet=yes"}, "takes no value");
   // Options that contradict each other.
   expect_usage_error({"export", "in.gltf", "-o", "out", "--false-color-table", "t.txt"}, "needs --false-color");
@@ -59,7 +62,7 @@ TEST(Cli, UsageErrors) {
 
 TEST(Cli, HelpDocumentsEveryOptionAndExitCodes) {
   std::string h = help_text();
-  for (const char* opt : {"--atlas-size", "--gutter", "--texels-per-metre", "--max-texels-per-metre", "--tonemap", "--key",
+  for (const char* opt : {"--atlas-size", "--gutter", "--mip-levels", "--texels-per-metre", "--max-texels-per-metre", "--tonemap", "--key",
                           "--white", "--exposure", "--false-color", "--false-color-table", "--threads", "--quiet"})
     EXPECT_NE(h.find(opt), std::string::npos) << opt;
   EXPECT_NE(h.find("exit codes"), std::string::npos);

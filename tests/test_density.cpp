@@ -104,7 +104,7 @@ TEST(Density, ChartLargerThanAnAtlasIsSplit) {
   DensitySettings st;
   st.min_texels_per_metre = 40;  // 400 texels across, atlas 128
   st.atlas_size = 128;
-  st.gutter = 2;
+  st.rect_overhead = 4;
   DensityStats ds;
   auto charts = densities(s, st, &ds);
   EXPECT_GT(charts.size(), 3u);

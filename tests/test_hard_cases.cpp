@@ -295,8 +295,8 @@ TEST(HardCases, ChartsTouchingTheAtlasEdge) {
   quad(t, 0, 2, 1, 1000, 100);
   add_mesh(d, "edge", t, m, false);
   // 60 texels/m + 2 x 2 gutter = 64: each chart spans the whole 64-texel atlas
-  // from edge to edge, where sampling clamps.
-  Result r = run(d, "edge", "--texels-per-metre 60 --max-texels-per-metre 60 --atlas-size 64");
+  // from edge to edge, where sampling clamps (no mip margins, which need more).
+  Result r = run(d, "edge", "--texels-per-metre 60 --max-texels-per-metre 60 --atlas-size 64 --mip-levels 0");
   EXPECT_EQ(r.report["atlases"]["count"].get<int>(), 2);
   expect_within(r, 1.0, 6.0, 12.0, "charts at the atlas border");
 }

@@ -132,8 +132,9 @@ TEST(Bake, ChartTexelsMatchTheInterpolatedFormula) {
   Chart& c = charts[0];
   c.texels_per_metre = 10;
   chart_size_px(c, 10, &c.width_px, &c.height_px);
+  c.gutter = 2;
   ChartTexels tx;
-  bake_chart_values(s, surf, c, 2, BakeQuantity::Luminance, &tx);
+  bake_chart_values(s, surf, c, BakeQuantity::Luminance, &tx);
   EXPECT_EQ(tx.owned, 200u);  // 20 x 10 centres inside
   // The ring one texel around (22 x 12 - 200): a viewer's bilinear footprint of
   // the rectangle's border reaches it, so it holds the border's values.
@@ -162,8 +163,9 @@ TEST(Bake, IsolatedSubTexelTriangleStillGetsItsTexel) {
   Chart& c = charts[0];
   c.texels_per_metre = 10;  // 0.1 texel across
   chart_size_px(c, 10, &c.width_px, &c.height_px);
+  c.gutter = 1;
   ChartTexels tx;
-  bake_chart_values(s, surf, c, 1, BakeQuantity::Luminance, &tx);
+  bake_chart_values(s, surf, c, BakeQuantity::Luminance, &tx);
   EXPECT_EQ(tx.owned + tx.edge, 1u);
   for (size_t i = 0; i < tx.state.size(); ++i)
     if (tx.state[i] != kEmpty) EXPECT_NEAR(tx.value[i].g, 300.0f / kPi, 1e-3);

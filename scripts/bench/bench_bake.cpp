@@ -149,7 +149,7 @@ static int kernel(const std::string& path, double tpm, int threads) {
   for (int rep = 0; rep < 3; ++rep) {
     double t0 = now_s();
     tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
-      bake_chart_values(s, surf, charts[i], ps.gutter, BakeQuantity::Luminance, &texels[i]);
+      bake_chart_values(s, surf, charts[i], BakeQuantity::Luminance, &texels[i]);
     });
     best_bake = std::min(best_bake, now_s() - t0);
   }
