@@ -8,6 +8,7 @@
 // 4 texels wide), the same points' bilinear taps read level-k texels whose
 // 2^k x 2^k level-0 texels all lie in the chart's own rectangle: its own values
 // and its gutter fill, never another chart's or unused atlas space.
+#include <cstdlib>
 #include <map>
 #include <mutex>
 
@@ -159,6 +160,25 @@ TEST(Seams, BilinearSamplingAlongChartBordersReadsOnlyBakedTexels) {
     fine.density.min_texels_per_metre = 300;
     check_seams(s.value(), fine, std::string(ex) + " at 300 texels/m");
   }
+}
+
+TEST(Seams, CurvedSpotAtEveryMipLevelItKeeps) {
+  StatusOr<Scene> s = read_gltf(test::source_path("examples/curved_spot/scene.gltf"));
+  ASSERT_TRUE(s.ok());
+  check_seams(s.value(), ExportSettings(), "curved_spot");
+}
+
+TEST(Seams, SceneNamedByTheEnvironment) {
+  // For measurements on large scenes (docs/BENCHMARKS.md, the 2 M benchmark):
+  // LUMITEX_SEAMS_SCENE=scene.gltf [LUMITEX_SEAMS_TEXELS_PER_METRE=50].
+  const char* path = std::getenv("LUMITEX_SEAMS_SCENE");
+  if (!path) GTEST_SKIP() << "LUMITEX_SEAMS_SCENE not set";
+  StatusOr<Scene> s = read_gltf(path);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ExportSettings st;
+  if (const char* tpm = std::getenv("LUMITEX_SEAMS_TEXELS_PER_METRE"))
+    st.density.min_texels_per_metre = st.density.max_texels_per_metre = std::atof(tpm);
+  check_seams(s.value(), st, path);
 }
 
 TEST(Seams, WithoutMipMarginsDistantTexelsMixCharts) {
