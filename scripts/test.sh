@@ -6,10 +6,13 @@
 #   test-only tools: view3dscene (Debian; tovrmlx3d checks the VRML files and
 #   view3dscene renders the outputs headless under xvfb-run),
 #   Node.js and the Khronos glTF-Validator (npm, into the ignored .npm-tools/),
+#   Chromium (Debian) with puppeteer-core, three.js and X_ITE (npm, .npm-tools/;
+#   ctest -L browser renders the outputs in headless Chromium on loopback),
 #   Blender 3.4 with numpy and PIL (Debian; ctest -L blender: Cycles-baked
 #   export, renders of every output, the bright-spot checks).
-# The sanitizer pass leaves out the Blender tests (-LE blender): they exercise
-# Blender and the release binary, and would only repeat the same minutes.
+# The sanitizer pass leaves out the Blender and browser tests (-LE
+# 'blender|browser'): they exercise Blender, Chromium and the release binary,
+# and would only repeat the same minutes.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
@@ -21,6 +24,7 @@ command -v tovrmlx3d >/dev/null || missing+=(view3dscene)
 command -v xvfb-run >/dev/null || missing+=(xvfb xauth)
 command -v node >/dev/null || missing+=(nodejs)
 command -v npm >/dev/null || missing+=(npm)
+command -v chromium >/dev/null || missing+=(chromium)
 /usr/bin/python3 -c "import numpy" 2>/dev/null || missing+=(python3-numpy)
 /usr/bin/python3 -c "import PIL" 2>/dev/null || missing+=(python3-pil)
 export DEBIAN_FRONTEND=noninteractive
@@ -45,6 +49,17 @@ if [ ! -f .npm-tools/node_modules/gltf-validator/package.json ] ||
   echo "test: installing gltf-validator $validator_version into .npm-tools/" >&2
   npm install --prefix .npm-tools --no-audit --no-fund --no-save "gltf-validator@$validator_version" >&2
 fi
+browser_packages=(puppeteer-core@24.43.1 three@0.187.0 x_ite@15.0.1)
+for p in "${browser_packages[@]}"; do
+  name=${p%@*}; version=${p##*@}
+  if [ ! -f ".npm-tools/node_modules/$name/package.json" ] ||
+     ! grep -q "\"version\": \"$version\"" ".npm-tools/node_modules/$name/package.json"; then
+    echo "test: installing ${browser_packages[*]} into .npm-tools/" >&2
+    npm install --prefix .npm-tools --no-audit --no-fund --no-save "gltf-validator@$validator_version" \
+      "${browser_packages[@]}" >&2
+    break
+  fi
+done
 
 jobs=$(nproc 2>/dev/null || echo 2)
 ctest --test-dir build --output-on-failure -j "$jobs" "$@"
@@ -57,5 +72,5 @@ if [ "${LUMITEX_SKIP_SANITIZERS:-0}" != 1 ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLUMITEX_SANITIZE=ON -DLUMITEX_BENCH=OFF >/dev/null
   cmake --build build-asan -j "$jobs" 2>&1 | grep -vE '^\[ *[0-9]+%\]' >&2 || true
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE blender "$@"
+    ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE 'blender|browser' "$@"
 fi

@@ -52,3 +52,9 @@ else()
   add_test(NAME blender_missing COMMAND sh -c "echo 'blender not found: apt-get install blender python3-numpy python3-pil'; exit 1")
   set_tests_properties(blender_missing PROPERTIES LABELS blender)
 endif()
+
+# Browser clients (ctest -L browser): three.js and X_ITE in headless Chromium on
+# loopback. scripts/test.sh installs chromium and the npm packages; without
+# them the test fails saying so.
+add_test(NAME browser_spot_room COMMAND bash ${CMAKE_SOURCE_DIR}/tests/browser/browser_check.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(browser_spot_room PROPERTIES LABELS browser TIMEOUT 600)
