@@ -7,6 +7,9 @@
   view3dscene's mean luma there, in three.js (the .glb) and X_ITE (the .wrl);
 - VRML against glTF: X_ITE's and three.js's renders from the scene camera differ
   by at most 3 levels per channel on average;
+- pinholes: no pixel of three.js's or X_ITE's near view more than 30 levels
+  darker than all four of its neighbours (a gap between triangles showing the
+  black background; 0 measured in both and in view3dscene);
 - seams at a distance: thin bright lines (pixels more than 20 levels brighter
   than both neighbours across them, horizontally or vertically) in three.js's
   far view number at most half of those of the same scene exported with
@@ -32,6 +35,13 @@ def ridges(img, threshold=20.0):
     across_h = c - np.maximum(y[1:-1, :-2], y[1:-1, 2:])
     across_v = c - np.maximum(y[:-2, 1:-1], y[2:, 1:-1])
     return int(((across_h > threshold) | (across_v > threshold)).sum())
+
+
+def pinholes(img, threshold=30.0):
+    y = img @ LUMA
+    c = y[1:-1, 1:-1]
+    neighbours = np.stack([y[:-2, 1:-1], y[2:, 1:-1], y[1:-1, :-2], y[1:-1, 2:]])
+    return int((c < neighbours.min(axis=0) - threshold).sum())
 
 
 def main(argv):
@@ -62,15 +72,21 @@ def main(argv):
     fig["vrml_vs_gltf_mean_abs"] = float(np.abs(three - xite).mean())
     if fig["vrml_vs_gltf_mean_abs"] > 3.0:
         failures.append("X_ITE (VRML) and three.js (glTF) differ by %.2f levels on average" % fig["vrml_vs_gltf_mean_abs"])
+    for name, img in (("three_js", three), ("x_ite", xite)):
+        fig[name + "_pinholes"] = pinholes(img)
+        if fig[name + "_pinholes"]:
+            failures.append("%s: %d pinholes (pixels 30 levels darker than all their neighbours)"
+                            % (name, fig[name + "_pinholes"]))
     fig["far_seam_pixels"] = ridges(load(shots + "/three_far.png"))
     fig["far_seam_pixels_mip_levels_0"] = ridges(load(shots0 + "/three_far.png"))
     if fig["far_seam_pixels"] * 2 > fig["far_seam_pixels_mip_levels_0"]:
         failures.append("far view: %d seam pixels, not under half of --mip-levels 0's %d"
                         % (fig["far_seam_pixels"], fig["far_seam_pixels_mip_levels_0"]))
     print("spot: %d pixels, luma view3dscene %.1f, three.js %.1f, X_ITE %.1f; VRML vs glTF %.2f levels; "
-          "far-view seam pixels %d (--mip-levels 0: %d)" % (
+          "pinholes %d / %d; far-view seam pixels %d (--mip-levels 0: %d)" % (
               fig["spot_pixels"], fig["view3dscene_spot_luma"], fig["three_js_spot_luma"], fig["x_ite_spot_luma"],
-              fig["vrml_vs_gltf_mean_abs"], fig["far_seam_pixels"], fig["far_seam_pixels_mip_levels_0"]))
+              fig["vrml_vs_gltf_mean_abs"], fig["three_js_pinholes"], fig["x_ite_pinholes"], fig["far_seam_pixels"],
+              fig["far_seam_pixels_mip_levels_0"]))
     if out_json:
         with open(out_json, "w") as fh:
             json.dump(fig, fh, indent=1)
