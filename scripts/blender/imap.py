@@ -82,7 +82,7 @@ class Probes:
         return len(self.keys)
 
     def world(self, maps):
-        """(points[n, 3], unit normals[n, 3], triangles[n, 3, 3]) in world space."""
+        """(points[n, 3], normals[n, 3] (bake_probes normalises them), triangles[n, 3, 3]) in world space."""
         n = len(self.keys)
         owner = np.asarray(self.owner, dtype=np.int64)
         co = np.asarray(self.co, dtype=np.float64).reshape(n, 3)
@@ -95,8 +95,7 @@ class Probes:
             co[sel] = co[sel] @ m[:3, :3].T + m[:3, 3]
             tri[sel] = tri[sel] @ m[:3, :3].T + m[:3, 3]
             nrm[sel] = nrm[sel] @ maps[i].normal_m.T
-        nrm *= side / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-30)
-        return co, nrm, tri
+        return co, nrm * side, tri
 
 
 def bake_probes(points, normals, faces, samples, seed, material):
@@ -181,14 +180,9 @@ class ToneCurve:
         self.scale = 0.18 / self.log_average
         self.white = max(nits.max(), 1e-9) * self.scale
 
-    def levels(self, nits):
-        ls = self.scale * np.asarray(nits, dtype=np.float64)
-        ld = np.minimum(ls * (1.0 + ls / (self.white * self.white)) / (1.0 + ls), 1.0)
-        srgb = np.where(ld <= 0.0031308, 12.92 * ld, 1.055 * np.power(np.maximum(ld, 0.0), 1 / 2.4) - 0.055)
-        return 255.0 * srgb
-
     def level(self, nits):
-        """`levels` of one number, without numpy's per-call cost."""
+        """The display level of one luminance (plain floats: it is called per
+        comparison, where numpy's per-call cost dominated)."""
         ls = self.scale * nits
         ld = min(ls * (1.0 + ls / (self.white * self.white)) / (1.0 + ls), 1.0)
         return 255.0 * (12.92 * ld if ld <= 0.0031308 else 1.055 * math.pow(max(ld, 0.0), 1 / 2.4) - 0.055)
@@ -629,7 +623,7 @@ def reduce_noise(maps, opts, material, seed):
         for f in om.bm.faces:
             nk = nkey(f)
             for v in f.verts:
-                k_of[(vkey(v), nk)] = (om.face_albedo(f) / math.pi, f, v)
+                k_of[(om.vk[v.index], nk)] = (om.face_albedo(f) / math.pi, f, v)
         for key in sorted(om.used_keys()):
             value, sigma = om.known[key]
             k, f, v = k_of[key[1:]]
@@ -667,7 +661,7 @@ def finish(om):
     for f in om.bm.faces:             # to_mesh keeps this order of faces and corners
         nk = nkey(f)
         for v in f.verts:
-            key_of.append((vkey(v), nk))
+            key_of.append((om.vk[v.index], nk))
     per_side = {}
     for s in om.sides:
         got = {}
