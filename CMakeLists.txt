@@ -40,6 +40,8 @@ find_package(TBB REQUIRED)
 # headers and the command-line tools as required, which lumitex needs neither of.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)
 find_package(draco REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
@@ -75,6 +77,7 @@ add_library(lumitex_formats STATIC
   formats/gltf_reader.cpp
   formats/gltf_prescan.cpp
   formats/image_io.cpp
+  formats/png_codec.cpp
   formats/report_json.cpp
   formats/false_color_table.cpp
   formats/output_dir.cpp
@@ -92,8 +95,19 @@ add_library(lumitex_formats STATIC
 target_include_directories(lumitex_formats PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(lumitex_formats SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(lumitex_formats PUBLIC lumitex_engine
-  PRIVATE PkgConfig::OIIO draco::draco nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  PRIVATE PkgConfig::DEFLATE PkgConfig::SPNG draco::draco nlohmann_json::nlohmann_json ZLIB::ZLIB ${CMAKE_DL_LIBS})
 target_compile_options(lumitex_formats PRIVATE ${LUMITEX_WARNINGS})
+# OpenImageIO, in a module the formats library loads on first use
+# (formats/oiio_module.h): a process that reads no image and writes PNG only
+# never loads its ~250 libraries. Built beside the executables, where
+# image_io.cpp looks for it.
+add_library(lumitex_oiio MODULE formats/oiio_module.cpp)
+target_include_directories(lumitex_oiio PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(lumitex_oiio PRIVATE PkgConfig::OIIO)
+set_target_properties(lumitex_oiio PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_compile_options(lumitex_oiio PRIVATE ${LUMITEX_WARNINGS})
+add_dependencies(lumitex_formats lumitex_oiio)
 set_source_files_properties(formats/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
 # libextern_draco.so: the Draco decoding interface Blender's glTF importer
@@ -115,7 +129,7 @@ target_compile_options(lumitex PRIVATE ${LUMITEX_WARNINGS})
 
 if(LUMITEX_BENCH)
   add_executable(lumitex_bench scripts/bench/bench_bake.cpp)
-  target_link_libraries(lumitex_bench PRIVATE lumitex_formats)
+  target_link_libraries(lumitex_bench PRIVATE lumitex_formats ZLIB::ZLIB)
 endif()
 
 if(LUMITEX_TESTS)

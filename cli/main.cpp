@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
   job.output_dir = o.output;
   job.settings = o.settings;
   job.false_color_table_path = o.false_color_table_path;
-  job.png_level = o.png_level;
+  if (o.png_level_given) job.png_level = o.png_level;
   job.image.format = o.image_format == "jpeg" ? ImageFormat::Jpeg : o.image_format == "webp" ? ImageFormat::Webp : ImageFormat::Png;
   if (o.image_quality > 0) job.image.quality = o.image_quality;
   job.write_vrml = o.write_vrml;

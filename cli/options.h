@@ -14,7 +14,7 @@ struct CliOptions {
   std::string input, output;
   ExportSettings settings;
   std::string false_color_table_path;
-  int png_level = 6;
+  int png_level = 0;  // used when png_level_given; otherwise the writer's default
   bool png_level_given = false;
   bool write_vrml = true, write_gltf = true;  // --formats
   bool gzip = false, gltf_separate = false, draco = true;

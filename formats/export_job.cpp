@@ -63,6 +63,7 @@ ExportOutcome run_export(const ExportJob& job) {
   std::mutex names_mutex;
   std::vector<std::pair<int, std::string>> paths;
   double encode_cpu_s = 0;
+  bool atlas_write_failed = false;  // an output failure (exit 3), not the input's
   PngOptions png;
   png.compression_level = job.png_level;
   ImageWriteOptions image = job.image;
@@ -90,11 +91,13 @@ ExportOutcome run_export(const ExportJob& job) {
     Status s = write_image_rgb(path, img.size, img.size, img.rgb, image);
     std::lock_guard<std::mutex> l(names_mutex);
     encode_cpu_s += seconds_since(t0);
+    if (!s.ok()) atlas_write_failed = true;
     return s;
   };
 
   StatusOr<BakedScene> baked_or = bake_scene(scene, settings, sink);
-  if (!baked_or.ok()) return fail(JobFailure::Input, Status::error(dir.final_names(baked_or.status().message())));
+  if (!baked_or.ok())
+    return fail(atlas_write_failed ? JobFailure::Output : JobFailure::Input, Status::error(dir.final_names(baked_or.status().message())));
   BakedScene& baked = baked_or.value();
   baked.report.timings_s.insert(baked.report.timings_s.begin(), {"read", read_s});
   baked.report.timings_s.emplace_back("png_encode_cpu_within_bake", encode_cpu_s);

@@ -18,7 +18,7 @@ struct ExportJob {
   std::string input, output_dir;
   ExportSettings settings;
   std::string false_color_table_path;
-  int png_level = 6;
+  int png_level = kPngDefaultLevel;
   ImageWriteOptions image;         // atlas format (png_level overrides image.png)
   bool write_vrml = true, write_gltf = true;  // --formats
   VrmlWriteOptions vrml;

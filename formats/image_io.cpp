@@ -1,76 +1,135 @@
 #include "formats/image_io.h"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
-#include <memory>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
 
 #include "exporter/tonemap.h"
+#include "formats/oiio_module.h"
+#include "formats/png_codec.h"
 
 namespace lumitex {
 
-using namespace OIIO;
+namespace {
 
-static const char* format_by_content(const std::vector<uint8_t>& b) {
+// The OpenImageIO module, loaded once, on first use: from $LUMITEX_OIIO_MODULE,
+// else beside the running executable (where the build puts it), else from the
+// loader's search path.
+struct Loaded {
+  const OiioModule* module = nullptr;
+  std::string error;
+};
+
+std::string executable_dir() {
+  std::error_code ec;
+  std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string() : exe.parent_path().string();
+}
+
+Loaded load_module() {
+  std::vector<std::string> tried;
+  if (const char* env = std::getenv("LUMITEX_OIIO_MODULE"); env && *env) {
+    tried.push_back(env);
+  } else {
+    const std::string dir = executable_dir();
+    if (!dir.empty()) tried.push_back(dir + "/" + kOiioModuleFile);
+    tried.push_back(kOiioModuleFile);
+  }
+  std::string why;
+  for (const std::string& path : tried) {
+    void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+      why += std::string("\n  ") + dlerror();
+      continue;
+    }
+    auto entry = reinterpret_cast<const OiioModule* (*)()>(dlsym(h, kOiioModuleSymbol));
+    const OiioModule* m = entry ? entry() : nullptr;
+    if (!m || m->abi != kOiioModuleAbi) {
+      why += "\n  " + path + ": not a lumitex " + std::to_string(kOiioModuleAbi) + " image module (rebuild lumitex)";
+      continue;
+    }
+    return {m, ""};
+  }
+  return {nullptr, std::string("cannot load ") + kOiioModuleFile +
+                       ", the OpenImageIO module lumitex reads images and writes JPEG/WebP with (build it with the "
+                       "lumitex binary, or point LUMITEX_OIIO_MODULE at it):" + why};
+}
+
+StatusOr<const OiioModule*> oiio() {
+  static std::once_flag once;
+  static Loaded loaded;
+  std::call_once(once, [] { loaded = load_module(); });
+  if (!loaded.module) return Status::error(loaded.error);
+  return loaded.module;
+}
+
+const char* format_by_content(const std::vector<uint8_t>& b) {
   if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return "png";
   if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "jpeg";
   if (b.size() >= 12 && b[0] == 'R' && b[1] == 'I' && b[2] == 'F' && b[3] == 'F' && b[8] == 'W' && b[9] == 'E') return "webp";
   return nullptr;
 }
 
+}  // namespace
+
 StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb, uint64_t max_bytes) {
   const char* fmt = format_by_content(bytes);
   if (!fmt) return Status::error("image '" + name + "' is not a PNG, JPEG or WebP image (" + std::to_string(bytes.size()) + " bytes)");
-  Filesystem::IOMemReader mem(bytes.data(), bytes.size());
-  // The ioproxy route needs a file name whose extension names the format.
-  std::string fake = std::string("image.") + fmt;
-  auto in = ImageInput::open(fake, nullptr, &mem);
-  if (!in) return Status::error("image '" + name + "' cannot be decoded as " + fmt + ": " + OIIO::geterror());
-  const ImageSpec spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-    return Status::error("image '" + name + "' has no pixels");
-  double need = double(spec.width) * spec.height * (sizeof(glm::vec4) * 4.0 / 3.0 + spec.nchannels * 4.0);
-  if (need > double(max_bytes)) {
+  bool too_large = false;
+  auto check = [&](int w, int h, int nc) -> std::string {
+    double need = double(w) * h * (sizeof(glm::vec4) * 4.0 / 3.0 + nc * 4.0);
+    if (need <= double(max_bytes)) return std::string();
+    too_large = true;
     char buf[200];
-    std::snprintf(buf, sizeof buf, "image '%s' (%d x %d) would need %.2f GiB decoded, more than --max-memory (%.2f GiB)", name.c_str(),
-                  spec.width, spec.height, need / double(1 << 30), double(max_bytes) / double(1 << 30));
-    return Status::error(buf);
-  }
-  std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, TypeDesc::FLOAT, px.data()))
-    return Status::error("image '" + name + "' cannot be decoded: " + in->geterror());
-  in->close();
+    std::snprintf(buf, sizeof buf, "image '%s' (%d x %d) would need %.2f GiB decoded, more than --max-memory (%.2f GiB)", name.c_str(), w,
+                  h, need / double(1 << 30), double(max_bytes) / double(1 << 30));
+    return buf;
+  };
   TextureLevel lv;
-  lv.width = spec.width;
-  lv.height = spec.height;
-  lv.texels.resize(size_t(spec.width) * spec.height);
-  const int nc = spec.nchannels;
-  for (size_t i = 0; i < lv.texels.size(); ++i) {
-    const float* p = &px[i * nc];
-    glm::vec4 v;
-    if (nc >= 3) v = glm::vec4(p[0], p[1], p[2], nc >= 4 ? p[3] : 1.0f);
-    else v = glm::vec4(p[0], p[0], p[0], nc == 2 ? p[1] : 1.0f);
-    if (srgb)
-      for (int c = 0; c < 3; ++c) v[c] = SrgbEncoder::linear_from_srgb(v[c]);
-    lv.texels[i] = v;
+  auto finish = [&](int w, int h) {
+    lv.width = w;
+    lv.height = h;
+    lv.texels.resize(size_t(w) * h);
+  };
+  if (std::strcmp(fmt, "png") == 0) {
+    // PNG, the common texture format, needs no OpenImageIO.
+    PngPixels px;
+    std::string err = decode_png(bytes.data(), bytes.size(), check, &px);
+    if (too_large) return Status::error(err);
+    if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as png: " + err);
+    finish(px.width, px.height);
+    const float scale = px.sixteen_bit ? 1.0f / 65535.0f : 1.0f / 255.0f;
+    for (size_t i = 0; i < lv.texels.size(); ++i)
+      for (int c = 0; c < 4; ++c) lv.texels[i][c] = float(px.sixteen_bit ? px.rgba16[4 * i + c] : px.rgba8[4 * i + c]) * scale;
+  } else {
+    StatusOr<const OiioModule*> m = oiio();
+    if (!m.ok()) return Status::error("image '" + name + "': " + m.status().message());
+    OiioSource src;
+    src.bytes = bytes.data();
+    src.size = bytes.size();
+    src.format = fmt;
+    OiioPixels px;
+    std::string err = m.value()->read(src, true, check, &px);
+    if (too_large) return Status::error(err);
+    if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as " + fmt + ": " + err);
+    finish(px.width, px.height);
+    const int nc = px.channels;
+    for (size_t i = 0; i < lv.texels.size(); ++i) {
+      const float* p = &px.f32[i * nc];
+      if (nc >= 3) lv.texels[i] = glm::vec4(p[0], p[1], p[2], nc >= 4 ? p[3] : 1.0f);
+      else lv.texels[i] = glm::vec4(p[0], p[0], p[0], nc == 2 ? p[1] : 1.0f);
+    }
   }
+  if (srgb)
+    for (glm::vec4& v : lv.texels)
+      for (int c = 0; c < 3; ++c) v[c] = SrgbEncoder::linear_from_srgb(v[c]);
   return lv;
-}
-
-Status write_png_rgb(const std::string& path, int w, int h, const uint8_t* rgb, const PngOptions& o) {
-  auto out = ImageOutput::create(path);
-  if (!out) return Status::error(path + ": cannot create a PNG writer (" + OIIO::geterror() + ")");
-  ImageSpec spec(w, h, 3, TypeDesc::UINT8);
-  spec.attribute("png:compressionLevel", o.compression_level);
-  if (o.filter) spec.attribute("png:filter", o.filter);
-  spec.attribute("oiio:ColorSpace", "sRGB");
-  spec.attribute("Software", "lumitex");
-  if (!out->open(path, spec)) return Status::error(path + ": cannot open for writing: " + out->geterror());
-  if (!out->write_image(TypeDesc::UINT8, rgb)) return Status::error(path + ": write failed: " + out->geterror());
-  if (!out->close()) return Status::error(path + ": close failed: " + out->geterror());
-  return Status();
 }
 
 const char* image_extension(ImageFormat f) {
@@ -82,66 +141,78 @@ const char* image_mime(ImageFormat f) {
 
 Status write_image_rgb(const std::string& path, int w, int h, const uint8_t* rgb, const ImageWriteOptions& o) {
   if (o.format == ImageFormat::Png) return write_png_rgb(path, w, h, rgb, o.png);
-  auto out = ImageOutput::create(image_extension(o.format));
-  if (!out) return Status::error(path + ": cannot create a " + image_extension(o.format) + " writer (" + OIIO::geterror() + ")");
-  ImageSpec spec(w, h, 3, TypeDesc::UINT8);
-  spec.attribute("Compression", std::string(o.format == ImageFormat::Jpeg ? "jpeg:" : "webp:") + std::to_string(o.quality));
-  spec.attribute("oiio:ColorSpace", "sRGB");
-  if (!out->open(path, spec)) return Status::error(path + ": cannot open for writing: " + out->geterror());
-  if (!out->write_image(TypeDesc::UINT8, rgb)) return Status::error(path + ": write failed: " + out->geterror());
-  if (!out->close()) return Status::error(path + ": close failed: " + out->geterror());
+  StatusOr<const OiioModule*> m = oiio();
+  if (!m.ok()) return Status::error(path + ": " + m.status().message());
+  // The output folder's temporary names do not end in the format's extension.
+  std::string err = m.value()->write(path, w, h, 3, rgb,
+                                     std::string(o.format == ImageFormat::Jpeg ? "jpeg:" : "webp:") + std::to_string(o.quality));
+  if (!err.empty()) return Status::error(path + ": " + err);
   return Status();
 }
 
-StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint8_t* px) {
-  std::vector<unsigned char> bytes;
-  Filesystem::IOVecOutput vec(bytes);
-  auto out = ImageOutput::create("png");
-  if (!out || !out->set_ioproxy(&vec)) return Status::error("cannot create an in-memory PNG writer");
-  ImageSpec spec(w, h, channels, TypeDesc::UINT8);
-  spec.attribute("png:compressionLevel", 6);
-  if (!out->open("memory.png", spec) || !out->write_image(TypeDesc::UINT8, px) || !out->close())
-    return Status::error("PNG encode failed: " + out->geterror());
-  return std::vector<uint8_t>(bytes.begin(), bytes.end());
-}
-
-StatusOr<std::vector<uint8_t>> encode_png_rgb(int w, int h, const uint8_t* rgb) { return encode_png(w, h, 3, rgb); }
-
 StatusOr<RgbImage> read_image_rgb8(const std::string& path) {
-  auto in = ImageInput::open(path);
-  if (!in) return Status::error(path + ": cannot open image (" + OIIO::geterror() + ")");
-  const ImageSpec& spec = in->spec();
   RgbImage img;
-  img.width = spec.width;
-  img.height = spec.height;
-  std::vector<uint8_t> px(size_t(spec.width) * spec.height * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, TypeDesc::UINT8, px.data()))
-    return Status::error(path + ": cannot read image: " + in->geterror());
-  img.pixels.resize(size_t(spec.width) * spec.height * 3);
-  for (size_t i = 0; i < size_t(spec.width) * spec.height; ++i)
-    for (int c = 0; c < 3; ++c) img.pixels[i * 3 + c] = px[i * spec.nchannels + std::min(c, spec.nchannels - 1)];
+  std::vector<uint8_t> bytes;
+  {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    uint8_t head[8];
+    const bool png = f && std::fread(head, 1, 8, f) == 8 && is_png(head, 8);
+    if (png) {
+      std::fseek(f, 0, SEEK_END);
+      bytes.resize(size_t(std::ftell(f)));
+      std::fseek(f, 0, SEEK_SET);
+      if (std::fread(bytes.data(), 1, bytes.size(), f) != bytes.size()) bytes.clear();
+    }
+    if (f) std::fclose(f);
+  }
+  if (!bytes.empty()) {
+    PngPixels px;
+    std::string err = decode_png(bytes.data(), bytes.size(), nullptr, &px);
+    if (!err.empty()) return Status::error(path + ": cannot read image: " + err);
+    img.width = px.width;
+    img.height = px.height;
+    img.pixels.resize(size_t(px.width) * px.height * 3);
+    for (size_t i = 0; i < size_t(px.width) * px.height; ++i)
+      for (int c = 0; c < 3; ++c)
+        img.pixels[i * 3 + c] = px.sixteen_bit ? uint8_t((uint32_t(px.rgba16[4 * i + c]) * 255 + 32767) / 65535) : px.rgba8[4 * i + c];
+    return img;
+  }
+  StatusOr<const OiioModule*> m = oiio();
+  if (!m.ok()) return Status::error(path + ": " + m.status().message());
+  OiioSource src;
+  src.path = path;
+  OiioPixels px;
+  std::string err = m.value()->read(src, false, nullptr, &px);
+  if (!err.empty()) return Status::error(path + ": " + err);
+  img.width = px.width;
+  img.height = px.height;
+  const int nc = px.channels;
+  img.pixels.resize(size_t(px.width) * px.height * 3);
+  for (size_t i = 0; i < size_t(px.width) * px.height; ++i)
+    for (int c = 0; c < 3; ++c) img.pixels[i * 3 + c] = px.u8[i * nc + std::min(c, nc - 1)];
   return img;
 }
 
 StatusOr<FloatRgbImage> read_image_rgb_float(const std::string& path, uint64_t max_pixels) {
-  auto in = ImageInput::open(path);
-  if (!in) return Status::error(path + ": cannot open image (" + OIIO::geterror() + ")");
-  const ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) return Status::error(path + ": image has no pixels");
-  if (uint64_t(spec.width) * uint64_t(spec.height) > max_pixels)
-    return Status::error(path + ": image is " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                         ", more than " + std::to_string(max_pixels) + " pixels");
-  const int nc = spec.nchannels;
-  std::vector<float> px(size_t(spec.width) * spec.height * nc);
-  if (!in->read_image(0, 0, 0, nc, TypeDesc::FLOAT, px.data()))
-    return Status::error(path + ": cannot read image: " + in->geterror());
+  StatusOr<const OiioModule*> m = oiio();
+  if (!m.ok()) return Status::error(path + ": " + m.status().message());
+  OiioSource src;
+  src.path = path;
+  auto check = [&](int w, int h, int) -> std::string {
+    if (uint64_t(w) * uint64_t(h) <= max_pixels) return std::string();
+    return "image is " + std::to_string(w) + "x" + std::to_string(h) + ", more than " + std::to_string(max_pixels) + " pixels";
+  };
+  OiioPixels px;
+  std::string err = m.value()->read(src, true, check, &px);
+  if (!err.empty()) return Status::error(path + ": " + err);
   FloatRgbImage img;
-  img.width = spec.width;
-  img.height = spec.height;
-  img.pixels.resize(size_t(spec.width) * spec.height);
+  img.width = px.width;
+  img.height = px.height;
+  img.pixels.resize(size_t(px.width) * px.height);
+  const int nc = px.channels;
   const int colour = nc >= 3 ? 3 : 1;
   for (size_t i = 0; i < img.pixels.size(); ++i)
-    for (int c = 0; c < 3; ++c) img.pixels[i][c] = px[i * nc + (colour == 3 ? c : 0)];
+    for (int c = 0; c < 3; ++c) img.pixels[i][c] = px.f32[i * nc + (colour == 3 ? c : 0)];
   return img;
 }
 

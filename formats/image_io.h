@@ -1,4 +1,6 @@
-// Every image read and written goes through OpenImageIO.
+// Images in and out. PNG is read and written without OpenImageIO
+// (formats/png_codec.cpp: libspng, libdeflate); JPEG, WebP, EXR and the rest go
+// through OpenImageIO, loaded on first use (formats/oiio_module.h).
 #pragma once
 #include <cstdint>
 #include <string>
@@ -17,13 +19,11 @@ namespace lumitex {
 StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb,
                                     uint64_t max_bytes = uint64_t(8) << 30);
 
+// libdeflate's levels; docs/BENCHMARKS.md, "PNG", has the measurements.
+constexpr int kPngMaxLevel = 12;
+constexpr int kPngDefaultLevel = 7;  // the first level whose atlases are no larger than zlib level 6's
 struct PngOptions {
-  // zlib level and libpng row filters; docs/BENCHMARKS.md has the measurements.
-  // No filter is both faster and smaller on lumitex's atlases: the 8x8 ordered
-  // dither repeats every 8 texels, which deflate's matches find and prediction
-  // filters scramble.
-  int compression_level = 6;
-  int filter = 8;  // PNG_FILTER_NONE; 0 lets libpng choose adaptively
+  int compression_level = kPngDefaultLevel;
 };
 
 // Atlas image formats: PNG (lossless), JPEG and WebP (lossy, `quality` 1..100).
@@ -37,8 +37,10 @@ struct ImageWriteOptions {
 };
 Status write_image_rgb(const std::string& path, int width, int height, const uint8_t* rgb, const ImageWriteOptions& options);
 
-// Encodes 8-bit pixels (1..4 channels, interleaved) as PNG bytes in memory.
-StatusOr<std::vector<uint8_t>> encode_png(int width, int height, int channels, const uint8_t* pixels);
+// Encodes 8-bit sRGB pixels (1..4 channels: grey, grey+alpha, RGB, RGBA;
+// interleaved, top row first) as PNG bytes in memory.
+StatusOr<std::vector<uint8_t>> encode_png(int width, int height, int channels, const uint8_t* pixels,
+                                          const PngOptions& options = PngOptions{});
 StatusOr<std::vector<uint8_t>> encode_png_rgb(int width, int height, const uint8_t* rgb);
 
 // Writes 8-bit RGB as PNG.

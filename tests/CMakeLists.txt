@@ -21,11 +21,12 @@ add_executable(lumitex_tests
   test_hard_cases.cpp
   test_seams.cpp
   test_lightmap_scene.cpp
-  test_simplify.cpp)
+  test_simplify.cpp
+  test_png.cpp)
 target_link_libraries(lumitex_tests PRIVATE lumitex_cli lumitex_formats draco::draco ZLIB::ZLIB nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main PkgConfig::OIIO ${CMAKE_DL_LIBS})
 target_compile_definitions(lumitex_tests PRIVATE
   LUMITEX_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LUMITEX_BINARY="$<TARGET_FILE:lumitex>" LUMITEX_EXTERN_DRACO="$<TARGET_FILE:extern_draco>")
-add_dependencies(lumitex_tests lumitex extern_draco)
+add_dependencies(lumitex_tests lumitex extern_draco lumitex_oiio)
 gtest_discover_tests(lumitex_tests DISCOVERY_TIMEOUT 60)
 
 # The illumination map's noise filter, on synthetic maps (numpy, no Blender);

@@ -6,9 +6,9 @@
 //       runs the pipeline up to packing at a fixed density, then times the bake
 //       kernel (rasterize + luminance) and the display mapping (tone map, sRGB,
 //       dither, gutters) over every chart, and prints texels per second.
-//   lumitex_bench png LEVEL FILTER ATLAS.png...
-//       re-encodes atlases with a zlib level and libpng filter set (0: libpng's
-//       choice, 8 none, 16 sub, 32 up, 64 avg, 128 paeth, 248 all); time and bytes.
+//   lumitex_bench png LEVEL REPEATS ATLAS.png...
+//       encodes atlases with lumitex's PNG writer at a libdeflate level and, in
+//       the same run, their unfiltered rows with zlib level 6; time and bytes.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
+#include <zlib.h>
 #include <tbb/parallel_for.h>
 
 #include "exporter/pipeline.h"
@@ -169,23 +170,48 @@ static int kernel(const std::string& path, double tpm, int threads) {
   return 0;
 }
 
-// Re-encodes PNG atlases with a zlib level and a libpng filter set: time and bytes.
-static int png(int level, int filter, int argc, char** argv) {
-  double seconds = 0;
-  size_t bytes = 0;
+// Encodes PNG atlases with lumitex's writer at libdeflate LEVEL, and, in the same
+// run on the same unfiltered rows, zlib at level 6 (the yardstick: what libpng
+// did before): best of REPEATS, one thread, seconds and bytes of each.
+static int png(int level, int repeats, int argc, char** argv) {
+  struct Image { int w, h; std::vector<uint8_t> rgb, rows; };
+  std::vector<Image> images;
   for (int i = 0; i < argc; ++i) {
     StatusOr<RgbImage> img = read_image_rgb8(argv[i]);
     if (!img.ok()) { std::fprintf(stderr, "%s\n", img.status().message().c_str()); return 1; }
-    PngOptions o;
-    o.compression_level = level;
-    o.filter = filter;
-    std::string out = std::filesystem::temp_directory_path() / "lumitex_bench_png.png";
-    double t0 = now_s();
-    if (!write_png_rgb(out, img.value().width, img.value().height, img.value().pixels.data(), o).ok()) return 1;
-    seconds += now_s() - t0;
-    bytes += std::filesystem::file_size(out);
+    Image im{img.value().width, img.value().height, img.value().pixels, {}};
+    const size_t row = size_t(im.w) * 3;
+    im.rows.resize(size_t(im.h) * (row + 1));
+    for (int y = 0; y < im.h; ++y) std::memcpy(&im.rows[size_t(y) * (row + 1) + 1], &im.rgb[size_t(y) * row], row);
+    images.push_back(std::move(im));
   }
-  std::printf("{\"level\": %d, \"filter\": %d, \"seconds\": %.3f, \"bytes\": %zu}\n", level, filter, seconds, bytes);
+  double ours_s = 1e30, zlib_s = 1e30;
+  size_t ours_bytes = 0, zlib_bytes = 0, pixels = 0;
+  for (int r = 0; r < repeats; ++r) {
+    ours_bytes = zlib_bytes = pixels = 0;
+    double t0 = now_s();
+    for (const Image& im : images) {
+      PngOptions o;
+      o.compression_level = level;
+      StatusOr<std::vector<uint8_t>> png = encode_png(im.w, im.h, 3, im.rgb.data(), o);
+      if (!png.ok()) { std::fprintf(stderr, "%s\n", png.status().message().c_str()); return 1; }
+      ours_bytes += png.value().size();
+      pixels += size_t(im.w) * im.h;
+    }
+    ours_s = std::min(ours_s, now_s() - t0);
+    t0 = now_s();
+    for (const Image& im : images) {
+      uLongf n = compressBound(im.rows.size());
+      std::vector<uint8_t> z(n);
+      if (compress2(z.data(), &n, im.rows.data(), im.rows.size(), 6) != Z_OK) return 1;
+      zlib_bytes += n;
+    }
+    zlib_s = std::min(zlib_s, now_s() - t0);
+  }
+  std::printf("{\"level\": %d, \"images\": %zu, \"pixels\": %zu, \"png_s\": %.4f, \"png_bytes\": %zu, \"png_mpx_per_s\": %.1f, "
+              "\"zlib6_s\": %.4f, \"zlib6_bytes\": %zu, \"zlib6_mpx_per_s\": %.1f, \"speed_ratio\": %.3f, \"bytes_ratio\": %.4f}\n",
+              level, images.size(), pixels, ours_s, ours_bytes, pixels / ours_s / 1e6, zlib_s, zlib_bytes, pixels / zlib_s / 1e6,
+              zlib_s / ours_s, double(ours_bytes) / double(zlib_bytes));
   return 0;
 }
 
@@ -197,6 +223,6 @@ int main(int argc, char** argv) {
     return kernel(argv[2], std::atof(argv[3]), argc >= 5 ? std::atoi(argv[4]) : 0);
   std::fprintf(stderr, "usage: lumitex_bench generate BOXES SUBDIV TEXTURED OUT_DIR\n"
                        "       lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]\n"
-                       "       lumitex_bench png LEVEL FILTER ATLAS.png...\n");
+                       "       lumitex_bench png LEVEL REPEATS ATLAS.png...\n");
   return 2;
 }

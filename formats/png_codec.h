@@ -1,0 +1,29 @@
+// PNG decoding without OpenImageIO (formats/png_codec.cpp), for image_io.cpp.
+// Encoding is declared in image_io.h.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace lumitex {
+
+bool is_png(const uint8_t* bytes, size_t size);
+
+struct PngPixels {
+  int width = 0, height = 0;
+  int channels = 0;          // the file's: 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA (tRNS counts as alpha)
+  bool sixteen_bit = false;  // samples in rgba16, else in rgba8
+  std::vector<uint8_t> rgba8;
+  std::vector<uint16_t> rgba16;  // host order
+};
+
+// Called with the image's size before its pixels are decoded; a message refuses it.
+using PngSizeCheck = std::function<std::string(int width, int height, int channels)>;
+
+// Decodes PNG bytes to RGBA (grey spread to RGB, alpha 1 where the file has
+// none). Returns an empty string or the error message.
+std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out);
+
+}  // namespace lumitex

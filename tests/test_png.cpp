@@ -1,0 +1,221 @@
+// PNG without OpenImageIO: lumitex's libdeflate writer and libspng reader give
+// back exactly the pixels written, for every channel count and level, and agree
+// with OpenImageIO (libpng) on files lumitex did not write: 16-bit, palette
+// with transparency, grey. And the point of it: a PNG export of a scene with
+// PNG textures never loads OpenImageIO, while a JPEG export does.
+#include <gtest/gtest.h>
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+#include <zlib.h>
+
+#include <random>
+
+#include "formats/image_io.h"
+#include "formats/png_codec.h"
+#include "tests/test_util.h"
+
+using namespace lumitex;
+
+namespace {
+
+// What libpng (through OpenImageIO) decodes the bytes to, as 8-bit samples,
+// colour not multiplied by alpha.
+std::vector<uint8_t> oiio_decode(const std::vector<uint8_t>& png, int* w, int* h, int* nc) {
+  OIIO::Filesystem::IOMemReader mem(png.data(), png.size());
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  void* proxy = &mem;
+  config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+  auto in = OIIO::ImageInput::open("x.png", &config, &mem);
+  EXPECT_TRUE(in) << OIIO::geterror();
+  if (!in) return {};
+  *w = in->spec().width;
+  *h = in->spec().height;
+  *nc = in->spec().nchannels;
+  std::vector<uint8_t> px(size_t(*w) * *h * *nc);
+  EXPECT_TRUE(in->read_image(0, 0, 0, *nc, OIIO::TypeDesc::UINT8, px.data()));
+  return px;
+}
+
+// A dithered gradient like an atlas's, plus noise: something to compress.
+std::vector<uint8_t> test_pixels(int w, int h, int nc, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::vector<uint8_t> px(size_t(w) * h * nc);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < nc; ++c)
+        px[(size_t(y) * w + x) * nc + c] = uint8_t((x * 255 / std::max(1, w - 1) + ((x ^ y) & 7) + (rng() % 3) + 40 * c) & 255);
+  return px;
+}
+
+void put32(std::vector<uint8_t>& o, uint32_t v) {
+  for (int s = 24; s >= 0; s -= 8) o.push_back(uint8_t(v >> s));
+}
+void chunk(std::vector<uint8_t>& o, const char* type, const std::vector<uint8_t>& d) {
+  put32(o, uint32_t(d.size()));
+  std::vector<uint8_t> td(type, type + 4);
+  td.insert(td.end(), d.begin(), d.end());
+  o.insert(o.end(), td.begin(), td.end());
+  put32(o, uint32_t(crc32(0, td.data(), uInt(td.size()))));
+}
+
+// A 4 x 2 palette PNG with a tRNS chunk, assembled by hand (zlib for IDAT).
+std::vector<uint8_t> palette_png() {
+  std::vector<uint8_t> o = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  std::vector<uint8_t> ihdr;
+  put32(ihdr, 4);
+  put32(ihdr, 2);
+  ihdr.insert(ihdr.end(), {8, 3, 0, 0, 0});
+  chunk(o, "IHDR", ihdr);
+  chunk(o, "PLTE", {255, 0, 0, 0, 255, 0, 0, 0, 255, 10, 20, 30});
+  chunk(o, "tRNS", {255, 128, 0});  // entry 3 has none: opaque
+  std::vector<uint8_t> raw = {0, 0, 1, 2, 3, 0, 3, 2, 1, 0};
+  uLongf n = compressBound(uLong(raw.size()));
+  std::vector<uint8_t> z(n);
+  compress2(z.data(), &n, raw.data(), uLong(raw.size()), 9);
+  z.resize(n);
+  chunk(o, "IDAT", z);
+  chunk(o, "IEND", {});
+  return o;
+}
+
+}  // namespace
+
+TEST(Png, EveryChannelCountAndLevelDecodesToThePixelsWritten) {
+  for (int nc = 1; nc <= 4; ++nc)
+    for (int level : {0, 1, 6, kPngDefaultLevel, kPngMaxLevel})
+      for (auto [w, h] : {std::pair{1, 1}, std::pair{37, 5}, std::pair{256, 64}}) {
+        SCOPED_TRACE("channels " + std::to_string(nc) + " level " + std::to_string(level) + " " + std::to_string(w) + "x" + std::to_string(h));
+        std::vector<uint8_t> px = test_pixels(w, h, nc, unsigned(nc * 100 + level));
+        PngOptions o;
+        o.compression_level = level;
+        StatusOr<std::vector<uint8_t>> png = encode_png(w, h, nc, px.data(), o);
+        ASSERT_TRUE(png.ok()) << png.status().message();
+        // libpng, through OpenImageIO, checks every chunk's CRC and the adler32.
+        int ow = 0, oh = 0, onc = 0;
+        EXPECT_EQ(oiio_decode(png.value(), &ow, &oh, &onc), px);
+        EXPECT_EQ(ow, w);
+        EXPECT_EQ(oh, h);
+        EXPECT_EQ(onc, nc);
+        // libspng, lumitex's reader, spreads grey to RGB and fills alpha.
+        PngPixels sp;
+        ASSERT_EQ(decode_png(png.value().data(), png.value().size(), nullptr, &sp), "");
+        EXPECT_EQ(sp.channels, nc);
+        ASSERT_FALSE(sp.sixteen_bit);
+        ASSERT_EQ(sp.rgba8.size(), size_t(w) * h * 4);
+        size_t wrong = 0;
+        for (size_t i = 0; i < size_t(w) * h; ++i)
+          for (int c = 0; c < 4; ++c) {
+            int want = nc >= 3 ? (c < 3 ? px[i * nc + c] : nc == 4 ? px[i * nc + 3] : 255)
+                               : (c < 3 ? px[i * nc] : nc == 2 ? px[i * nc + 1] : 255);
+            wrong += sp.rgba8[4 * i + c] != want;
+          }
+        EXPECT_EQ(wrong, 0u);
+      }
+}
+
+TEST(Png, HigherLevelsAreSmallerAndBadArgumentsAreRefused) {
+  std::vector<uint8_t> px = test_pixels(512, 256, 3, 7);
+  size_t last = SIZE_MAX;
+  for (int level : {0, 1, 6, 12}) {
+    PngOptions o;
+    o.compression_level = level;
+    StatusOr<std::vector<uint8_t>> png = encode_png(512, 256, 3, px.data(), o);
+    ASSERT_TRUE(png.ok());
+    EXPECT_LT(png.value().size(), last) << "level " << level;
+    last = png.value().size();
+  }
+  PngOptions bad;
+  bad.compression_level = 13;
+  StatusOr<std::vector<uint8_t>> r = encode_png(4, 4, 3, px.data(), bad);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("outside 0..12"), std::string::npos) << r.status().message();
+  EXPECT_FALSE(encode_png(0, 4, 3, px.data()).ok());
+  EXPECT_FALSE(encode_png(4, 4, 5, px.data()).ok());
+}
+
+TEST(Png, FilesLumitexDidNotWriteDecodeAsOpenImageIoDecodesThem) {
+  // 16-bit RGB, written by OpenImageIO (libpng): decode_image gives v / 65535.
+  const int w = 9, h = 3;
+  std::vector<uint16_t> px16(w * h * 3);
+  for (size_t i = 0; i < px16.size(); ++i) px16[i] = uint16_t(i * 2411 + 17);
+  std::vector<unsigned char> bytes;
+  {
+    OIIO::Filesystem::IOVecOutput vec(bytes);
+    auto out = OIIO::ImageOutput::create("png");
+    ASSERT_TRUE(out && out->set_ioproxy(&vec));
+    ASSERT_TRUE(out->open("m.png", OIIO::ImageSpec(w, h, 3, OIIO::TypeDesc::UINT16)));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, px16.data()));
+    ASSERT_TRUE(out->close());
+  }
+  StatusOr<TextureLevel> lv = decode_image("16bit.png", std::vector<uint8_t>(bytes.begin(), bytes.end()), false);
+  ASSERT_TRUE(lv.ok()) << lv.status().message();
+  ASSERT_EQ(lv.value().width, w);
+  ASSERT_EQ(lv.value().height, h);
+  for (size_t i = 0; i < size_t(w) * h; ++i) {
+    for (int c = 0; c < 3; ++c) EXPECT_FLOAT_EQ(lv.value().texels[i][c], px16[i * 3 + c] / 65535.0f) << i;
+    EXPECT_EQ(lv.value().texels[i].a, 1.0f);
+  }
+  // Palette with tRNS: the same RGBA as libpng.
+  std::vector<uint8_t> pal = palette_png();
+  int ow, oh, onc;
+  std::vector<uint8_t> ref = oiio_decode(pal, &ow, &oh, &onc);
+  ASSERT_EQ(onc, 4);
+  StatusOr<TextureLevel> p = decode_image("palette.png", pal, false);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  ASSERT_EQ(p.value().texels.size(), 8u);
+  for (size_t i = 0; i < 8; ++i)
+    for (int c = 0; c < 4; ++c) EXPECT_EQ(std::lround(p.value().texels[i][c] * 255), ref[i * 4 + c]) << i << " " << c;
+  EXPECT_EQ(ref[1 * 4 + 3], 128);  // entry 1 half transparent: the fixture is what it says
+  // A corrupt IDAT is an error naming the image, not a crash.
+  std::vector<uint8_t> broken = pal;
+  broken[broken.size() - 20] ^= 0x55;
+  StatusOr<TextureLevel> b = decode_image("broken.png", broken, false);
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("broken.png"), std::string::npos) << b.status().message();
+}
+
+namespace {
+
+// How many OpenImageIO libraries a lumitex run initialises (the dynamic
+// loader's own account, LD_DEBUG=libs).
+int oiio_libraries_loaded(const std::string& args) {
+  std::string log = test::temp_dir("png_ld") + "/ld.txt";
+  std::string cmd = std::string("LD_DEBUG=libs ") + LUMITEX_BINARY + " " + args + " >/dev/null 2>" + log;
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::string text = test::slurp(log);
+  int n = 0;
+  for (size_t at = 0; (at = text.find("calling init: ", at)) != std::string::npos; ++at)
+    if (text.compare(text.find_last_of('/', text.find('\n', at)) + 1, 14, "libOpenImageIO") == 0) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(Png, AnExportToPngLoadsOpenImageIoOnlyWhenAFormatNeedsIt) {
+  for (const char* ex : {"curved_spot", "spot_room"}) {  // no texture; a PNG texture
+    std::string out = test::temp_dir(std::string("png_lazy_") + ex);
+    EXPECT_EQ(oiio_libraries_loaded("export " + test::source_path(std::string("examples/") + ex + "/scene.gltf") + " -o " + out + " --quiet"), 0)
+        << ex;
+  }
+  std::string out = test::temp_dir("png_lazy_jpeg");
+  EXPECT_GE(oiio_libraries_loaded("export " + test::source_path("examples/curved_spot/scene.gltf") + " -o " + out +
+                                  " --quiet --image-format jpeg"),
+            1);
+}
+
+TEST(Png, AMissingImageModuleIsAClearError) {
+  std::string out = test::temp_dir("png_nomodule");
+  std::string err = out + "/err.txt";
+  std::string cmd = std::string("LUMITEX_OIIO_MODULE=/nonexistent/liblumitex_oiio.so ") + LUMITEX_BINARY + " export " +
+                    test::source_path("examples/curved_spot/scene.gltf") + " -o " + out + "/o --quiet --image-format jpeg 2>" + err;
+  int rc = std::system(cmd.c_str());
+  std::string text = test::slurp(err);
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) != 0) << text;
+  EXPECT_NE(text.find("cannot load liblumitex_oiio.so"), std::string::npos) << text;
+  EXPECT_NE(text.find("/nonexistent/liblumitex_oiio.so"), std::string::npos) << text;
+  // And a PNG export does not need it at all.
+  cmd = std::string("LUMITEX_OIIO_MODULE=/nonexistent/liblumitex_oiio.so ") + LUMITEX_BINARY + " export " +
+        test::source_path("examples/spot_room/scene.gltf") + " -o " + out + "/p --quiet";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
