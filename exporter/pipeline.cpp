@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -163,8 +164,12 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
     rep.wanted_density = summarize(wanted);
   }
   if (dstats.clamped_to_maximum)
-    rep.warnings.push_back(std::to_string(dstats.clamped_to_maximum) + " chart(s) wanted more than --max-texels-per-metre (" +
-                           std::to_string(ds.max_texels_per_metre) + "); their density was clamped");
+  {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%zu chart(s) wanted more than --max-texels-per-metre %g (up to %.0f texels/m); their density was clamped",
+                  size_t(dstats.clamped_to_maximum), ds.max_texels_per_metre, rep.wanted_density.max);
+    rep.warnings.push_back(buf);
+  }
   if (dstats.clamped_to_atlas)
     rep.warnings.push_back(std::to_string(dstats.clamped_to_atlas) + " single triangle(s) larger than an atlas at the wanted density; lowered to fit");
   clock.lap("density");
