@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "exporter/tonemap.h"
 
@@ -182,6 +183,41 @@ void choose_densities(const Scene& scene, const Surface& surface, const DensityS
     }
     charts.push_back(std::move(c));
   }
+}
+
+std::vector<double> texture_uv_per_metre(const Scene& scene, size_t texture_count) {
+  std::vector<double> out(texture_count, -1.0);
+  for (const Primitive& pr : scene.primitives) {
+    if (pr.material < 0 || pr.material >= int(scene.materials.size())) continue;
+    const Material& m = scene.materials[pr.material];
+    const int slots[3] = {m.color_texture, m.ktd_texture, m.self_lum_texture};
+    if (slots[0] < 0 && slots[1] < 0 && slots[2] < 0) continue;
+    double least = std::numeric_limits<double>::infinity();
+    for (size_t t = 0; 3 * t + 2 < pr.indices.size(); ++t) {
+      const uint32_t* v = &pr.indices[3 * t];
+      const glm::dvec3 e1 = pr.positions_m[v[1]] - pr.positions_m[v[0]], e2 = pr.positions_m[v[2]] - pr.positions_m[v[0]];
+      const double area = 0.5 * glm::length(glm::cross(e1, e2));
+      if (!(area > 0)) continue;  // bakes nothing
+      double uv_area = 0;
+      if (!pr.uv0.empty()) {
+        const glm::dvec2 a(pr.uv0[v[1]] - pr.uv0[v[0]]), b(pr.uv0[v[2]] - pr.uv0[v[0]]);
+        uv_area = 0.5 * std::fabs(a.x * b.y - a.y * b.x);
+      }
+      least = std::min(least, std::sqrt(uv_area / area));
+    }
+    if (!std::isfinite(least)) continue;
+    for (int s : slots)
+      if (s >= 0 && size_t(s) < texture_count) out[s] = out[s] < 0 ? least : std::min(out[s], least);
+  }
+  return out;
+}
+
+int first_reachable_level(int width, int height, double uv_per_metre, double max_texels_per_metre) {
+  if (!(uv_per_metre > 0) || !(max_texels_per_metre > 0) || width <= 0 || height <= 0) return 0;
+  // The texture's density where it is coarsest, against the densest chart.
+  const double ratio = uv_per_metre * std::sqrt(double(width) * height) / (1.01 * max_texels_per_metre);
+  if (!(ratio >= 2.0)) return 0;
+  return std::min(int(std::floor(std::log2(ratio))), 30);
 }
 
 }  // namespace lumitex

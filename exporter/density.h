@@ -53,4 +53,17 @@ void choose_densities(const Scene& scene, const Surface& surface, const DensityS
 // Texel extent of a chart at a density (gutter excluded), at least 1x1.
 void chart_size_px(const Chart& chart, double texels_per_metre, int* width, int* height);
 
+// What of each texture the density rule can reach, known before any texture is
+// decoded (the reader uses it to keep only those levels; docs/ENGINE.md,
+// "Images"). Per texture of the scene's materials: the smallest
+// sqrt(uv0 area / area), in uv units per metre, over the triangles whose
+// material uses it; 0 where one has no uv area, -1 where none uses it.
+std::vector<double> texture_uv_per_metre(const Scene& scene, size_t texture_count);
+
+// The coarsest source mip level of a width x height texture, used at
+// `uv_per_metre` at least, that still has at least `max_texels_per_metre`: no
+// chart is denser, so no bake or statistic samples a finer level (1 % margin
+// for the rasterizer's rounding of a triangle's texel area).
+int first_reachable_level(int width, int height, double uv_per_metre, double max_texels_per_metre);
+
 }  // namespace lumitex

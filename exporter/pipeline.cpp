@@ -109,7 +109,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   const Surface& surface = out.surface;
   rep.degenerate_in_space = surface.degenerate.size();
   if (surface.triangles.empty()) return Status::error(scene.source + ": the scene has no triangle with area");
-  out.stats = compute_scene_stats(scene, surface, settings.stats_samples);
+  out.stats = compute_scene_stats(scene, surface, settings.stats_samples, settings.density.max_texels_per_metre);
   clock.lap("statistics");
 
   // 2. The display mapping. The density rule measures detail in display units, so

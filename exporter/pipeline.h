@@ -78,7 +78,11 @@ struct BakedScene {
 StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settings, const AtlasSink& sink);
 
 // Scene statistics from deterministic area-weighted samples (stage 1).
-SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_t sample_budget);
+// Textures are sampled as a chart of max_texels_per_metre would sample them (0:
+// at their finest level), so the statistics never need a level the bake cannot
+// reach (texture_uv_per_metre, first_reachable_level).
+SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_t sample_budget,
+                               double max_texels_per_metre = 0.0);
 
 // The output meshes of placed charts (the last stage), in a fixed order.
 std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const Surface& surface,

@@ -14,6 +14,9 @@ size_t Scene::triangle_count() const {
 
 void build_mips(Texture& t) {
   t.levels.resize(1);
+  t.first_level = 0;
+  t.source_width = t.levels[0].width;
+  t.source_height = t.levels[0].height;
   while (t.levels.back().width > 1 || t.levels.back().height > 1) {
     const TextureLevel& src = t.levels.back();
     TextureLevel dst;
@@ -37,6 +40,14 @@ void build_mips(Texture& t) {
   }
 }
 
+void drop_finer_levels(Texture& t, int level) {
+  const int drop = std::clamp(level - t.first_level, 0, int(t.levels.size()) - 1);
+  if (drop == 0) return;
+  t.levels.erase(t.levels.begin(), t.levels.begin() + drop);
+  t.levels.shrink_to_fit();
+  t.first_level += drop;
+}
+
 static std::string where(const Scene& s, const Primitive& p) {
   std::ostringstream o;
   o << s.source << ": mesh '" << p.mesh_name << "' (" << p.mesh << ") primitive " << p.primitive;
@@ -52,8 +63,8 @@ static bool bad_lux(const glm::vec3& e) {
 Status validate_scene(const Scene& s) {
   for (size_t t = 0; t < s.textures.size(); ++t) {
     const Texture& tx = s.textures[t];
-    if (tx.levels.empty() || tx.width() <= 0 || tx.height() <= 0 ||
-        tx.levels[0].texels.size() != size_t(tx.width()) * tx.height())
+    if (tx.levels.empty() || tx.width() <= 0 || tx.height() <= 0 || tx.levels[0].width <= 0 || tx.levels[0].height <= 0 ||
+        tx.levels[0].texels.size() != size_t(tx.levels[0].width) * tx.levels[0].height)
       return Status::error(s.source + ": texture '" + tx.name + "' has no decoded image");
   }
   for (const Material& m : s.materials) {

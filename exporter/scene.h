@@ -22,14 +22,24 @@ struct TextureLevel {
 
 struct Texture {
   std::string name;                  // for messages: URI or image name
-  std::vector<TextureLevel> levels;  // levels[0] is the full image; built by build_mips()
+  std::vector<TextureLevel> levels;  // the mip chain from level first_level on; built by build_mips()
   Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
-  int width() const { return levels.empty() ? 0 : levels[0].width; }
-  int height() const { return levels.empty() ? 0 : levels[0].height; }
+  // The source image's own size and the mip level levels[0] holds: levels finer
+  // than the densest chart can reach are dropped when read (drop_finer_levels),
+  // and every level of detail is counted from the source image.
+  // (0: levels[0] is the source image.)
+  int source_width = 0, source_height = 0;
+  int first_level = 0;
+  int width() const { return source_width > 0 ? source_width : levels.empty() ? 0 : levels[0].width; }
+  int height() const { return source_height > 0 ? source_height : levels.empty() ? 0 : levels[0].height; }
 };
 
-// Builds the box-filtered mip chain from levels[0].
+// Builds the box-filtered mip chain from levels[0] (the source image) and sets
+// the source size.
 void build_mips(Texture& texture);
+
+// Frees the levels finer than source level `level` (at most the coarsest).
+void drop_finer_levels(Texture& texture, int level);
 
 // The paper's optical parameters (section 2), as DESIGN.md maps glTF onto them.
 struct Material {

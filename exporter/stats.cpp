@@ -68,7 +68,7 @@ void percentiles(const std::vector<double>& hist, double total, std::array<doubl
 
 }  // namespace
 
-SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_t budget) {
+SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_t budget, double max_texels_per_metre) {
   const double total_area = std::max(surface.area_m2, 1e-300);
   // parallel_deterministic_reduce splits the same way whatever the thread count,
   // so the floating-point sums are the same bytes every run.
@@ -89,7 +89,14 @@ SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_
           for (int side = 0; side < (m.double_sided ? 2 : 1); ++side) {
             TriangleShader lum(scene, t, side, BakeQuantity::Luminance);
             TriangleShader ill(scene, t, side, BakeQuantity::Illuminance);
-            for (int v = 0; v < 3; ++v) a.peak(luminance_y(lum.vertex_value(v)), luminance_y(ill.vertex_value(v)));
+            if (!lum.linear() && max_texels_per_metre > 0 && !pr.uv0.empty()) {
+              const glm::dvec2 a(lum.uv0(1) - lum.uv0(0)), b(lum.uv0(2) - lum.uv0(0));
+              const double uv_area = 0.5 * std::fabs(a.x * b.y - a.y * b.x);
+              if (uv_area > 0) lum.set_footprint(max_texels_per_metre * max_texels_per_metre * area / uv_area);
+            }
+            // A textured corner is sampled at the footprint's level too (vertex_value is level 0's).
+            for (int v = 0; v < 3; ++v)
+              a.peak(luminance_y(lum.linear() ? lum.vertex_value(v) : lum.eval(v == 1, v == 2)), luminance_y(ill.vertex_value(v)));
             for (int u = 0; u < k; ++u)
               for (int v = 0; u + v < k; ++v) {
                 double b1 = (u + 1.0 / 3) / k, b2 = (v + 1.0 / 3) / k;

@@ -60,14 +60,15 @@ glm::vec4 sample_level(const TextureLevel& lv, Wrap ws, Wrap wt, glm::vec2 uv) {
 }
 
 glm::vec4 sample_texture(const Texture& t, glm::vec2 uv, float lod) {
-  int last = int(t.levels.size()) - 1;
-  if (!(lod > 0.0f) || last == 0) return sample_level(t.levels[0], t.wrap_s, t.wrap_t, uv);
-  if (lod >= float(last)) return sample_level(t.levels[last], t.wrap_s, t.wrap_t, uv);
+  // lod counts from the source image; levels[i] is its level first_level + i.
+  const int first = t.first_level, last = first + int(t.levels.size()) - 1;
+  if (!(lod > float(first)) || last == first) return sample_level(t.levels[0], t.wrap_s, t.wrap_t, uv);
+  if (lod >= float(last)) return sample_level(t.levels.back(), t.wrap_s, t.wrap_t, uv);
   int l = int(lod);
   float f = lod - float(l);
-  glm::vec4 a = sample_level(t.levels[l], t.wrap_s, t.wrap_t, uv);
+  glm::vec4 a = sample_level(t.levels[l - first], t.wrap_s, t.wrap_t, uv);
   if (f == 0.0f) return a;
-  glm::vec4 b = sample_level(t.levels[l + 1], t.wrap_s, t.wrap_t, uv);
+  glm::vec4 b = sample_level(t.levels[l - first + 1], t.wrap_s, t.wrap_t, uv);
   return a + (b - a) * f;
 }
 

@@ -47,7 +47,11 @@ ExportOutcome run_export(const ExportJob& job) {
   const auto t_start = std::chrono::steady_clock::now();
   auto t_read = t_start;
   log("reading " + job.input);
-  StatusOr<Scene> scene_or = read_gltf(job.input, job.read);
+  ReadOptions read = job.read;
+  // The atlases never sample a texture level finer than the densest chart can
+  // reach; the baseline and the lightmap scene re-encode the source textures.
+  if (!job.baseline && !job.lightmap_scene) read.max_texels_per_metre = settings.density.max_texels_per_metre;
+  StatusOr<Scene> scene_or = read_gltf(job.input, read);
   if (!scene_or.ok()) return fail(JobFailure::Input, scene_or.status());
   const Scene& scene = scene_or.value();
   double read_s = seconds_since(t_read);

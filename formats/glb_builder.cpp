@@ -70,9 +70,11 @@ Status GltfBuilder::write_glb(const std::string& path) const {
   j["buffers"] = ordered_json::array({{{"byteLength", bin_.size()}}});
   std::string text = j.dump();
   while (text.size() % 4) text.push_back(' ');
-  std::vector<uint8_t> bin = bin_;
-  while (bin.size() % 4) bin.push_back(0);
-  uint32_t total = 12 + 8 + uint32_t(text.size()) + (bin.empty() ? 0 : 8 + uint32_t(bin.size()));
+  // The BIN chunk is the buffer and its padding, written without a copy (the
+  // atlases make it hundreds of MB at the paper's scale).
+  const size_t pad = (4 - bin_.size() % 4) % 4;
+  const uint32_t bin_size = uint32_t(bin_.size() + pad);
+  uint32_t total = 12 + 8 + uint32_t(text.size()) + (bin_.empty() ? 0 : 8 + bin_size);
   std::ofstream f(path, std::ios::binary);
   auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
   u32(0x46546C67);  // "glTF"
@@ -81,10 +83,12 @@ Status GltfBuilder::write_glb(const std::string& path) const {
   u32(uint32_t(text.size()));
   u32(0x4E4F534A);  // "JSON"
   f.write(text.data(), text.size());
-  if (!bin.empty()) {
-    u32(uint32_t(bin.size()));
+  if (!bin_.empty()) {
+    u32(bin_size);
     u32(0x004E4942);  // "BIN\0"
-    f.write(reinterpret_cast<const char*>(bin.data()), bin.size());
+    f.write(reinterpret_cast<const char*>(bin_.data()), bin_.size());
+    const char zeros[4] = {0, 0, 0, 0};
+    f.write(zeros, std::streamsize(pad));
   }
   return closed(f, path);
 }

@@ -31,6 +31,7 @@ public:
   Status write_glb(const std::string& path) const;
   Status write_gltf(const std::string& path, const std::string& bin_path, const std::string& bin_name) const;
   size_t buffer_bytes() const { return bin_.size(); }
+  void reserve(size_t bytes) { bin_.reserve(bytes); }
 
 private:
   nlohmann::ordered_json j_;

@@ -12,12 +12,14 @@
 #include <nlohmann/json.hpp>
 #include <map>
 #include <set>
+#include <tbb/parallel_for.h>
 #include <sstream>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "exporter/density.h"
 #include "formats/gltf_prescan.h"
 #include "formats/image_io.h"
 #include "formats/uri.h"
@@ -45,7 +47,7 @@ bool has_specular_extension(const tinygltf::Material& g) {
   return true;
 }
 
-// tinygltf hands every image's bytes here; decoding happens later, with OpenImageIO.
+// tinygltf hands every image's bytes here; decoding happens later (decode_textures).
 bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
                       const unsigned char* bytes, int size, void*) {
   image->image.assign(bytes, bytes + size);
@@ -58,6 +60,11 @@ struct Reader {
   tinygltf::Model model;
   Scene scene;
   std::map<std::pair<int, bool>, int> texture_cache;  // (glTF texture, sRGB) -> Scene texture
+  struct PendingTexture {
+    int image;  // into model.images
+    bool srgb;
+  };
+  std::vector<PendingTexture> pending;  // per Scene texture, decoded by decode_textures()
   uint64_t max_memory = uint64_t(8) << 30;
   ReadOptions opt;
 
@@ -317,11 +324,8 @@ struct Reader {
         return Status::error(sw + " has minFilter " + std::to_string(sm.minFilter) + " (glTF allows 9728, 9729, 9984-9987)");
     }
     if (img.image.empty()) return Status::error(path + ": image '" + name + "' is missing or empty");
-    StatusOr<TextureLevel> lv = decode_image(name, img.image, srgb, max_memory);
-    if (!lv.ok()) return Status::error(path + ": " + lv.status().message());
     Texture tex;
     tex.name = name;
-    tex.levels.push_back(lv.take());
     if (t.sampler >= 0) {
       auto wrap = [](int w) {
         return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE ? Wrap::ClampToEdge
@@ -330,11 +334,36 @@ struct Reader {
       tex.wrap_s = wrap(model.samplers[t.sampler].wrapS);
       tex.wrap_t = wrap(model.samplers[t.sampler].wrapT);
     }
-    build_mips(tex);
     int id = int(scene.textures.size());
     scene.textures.push_back(std::move(tex));
+    pending.push_back({source, srgb});
     texture_cache[key] = id;
     return id;
+  }
+
+  // Decodes every texture the materials use, in parallel, once the geometry
+  // says which of their levels a chart can reach: levels finer than that are
+  // freed as soon as the chain is built, so memory follows what the export can
+  // show, not the source images' size (docs/ENGINE.md, "Images"). The encoded
+  // bytes are freed after.
+  Status decode_textures() {
+    const std::vector<double> uv = texture_uv_per_metre(scene, scene.textures.size());
+    std::vector<Status> errors(pending.size());
+    tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
+      Texture& tex = scene.textures[i];
+      StatusOr<TextureLevel> lv = decode_image(tex.name, model.images[pending[i].image].image, pending[i].srgb, max_memory);
+      if (!lv.ok()) {
+        errors[i] = Status::error(path + ": " + lv.status().message());
+        return;
+      }
+      tex.levels.push_back(lv.take());
+      build_mips(tex);
+      if (opt.max_texels_per_metre > 0)
+        drop_finer_levels(tex, first_reachable_level(tex.width(), tex.height(), uv[i], opt.max_texels_per_metre));
+    });
+    for (const Status& e : errors) LUMITEX_RETURN_IF_ERROR(e);
+    for (tinygltf::Image& im : model.images) std::vector<unsigned char>().swap(im.image);
+    return Status();
   }
 
   Status texture_info(int index, int texcoord, bool srgb, const std::string& where, int* out) {
@@ -776,6 +805,7 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
   r.scene.materials.resize(r.model.materials.size() + 1);
   for (int m = 0; m < int(r.model.materials.size()); ++m) LUMITEX_RETURN_IF_ERROR(r.read_material(m, &r.scene.materials[m]));
   r.scene.materials.back().name = "default";
+  LUMITEX_RETURN_IF_ERROR(r.decode_textures());
   // Every file the input consists of, so that no output may replace one.
   r.scene.input_files.push_back(path);
   for (const auto& b : r.model.buffers)

@@ -19,6 +19,9 @@ struct ReadOptions {
   // Reading an output to see what it shows (`lumitex measure`): illuminance is
   // optional (zeros when absent) and COLOR_0 is read into Primitive::color0.
   bool shown_output = false;
+  // The densest chart the export may make (--max-texels-per-metre): texture
+  // levels finer than it can reach are not kept (0: every level).
+  double max_texels_per_metre = 0.0;
 };
 
 StatusOr<Scene> read_gltf(const std::string& path, const ReadOptions& options = ReadOptions());

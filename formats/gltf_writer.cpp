@@ -3,6 +3,7 @@
 #include "formats/uri.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 
@@ -18,9 +19,13 @@ using nlohmann::ordered_json;
 namespace {
 
 StatusOr<std::vector<uint8_t>> file_bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
   if (!f) return Status::error(path + ": cannot be read back");
-  return std::vector<uint8_t>((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes(size_t(f.tellg()));
+  f.seekg(0);
+  if (!f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
+    return Status::error(path + ": cannot be read back");
+  return bytes;
 }
 
 }  // namespace
@@ -86,6 +91,12 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   g.use_extension("KHR_materials_unlit", false);
   int sampler = g.add("samplers", {{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}});
   bool webp = false;
+  if (!opt.separate) {  // the atlases are most of the buffer: one allocation for them
+    size_t total = 0;
+    std::error_code ec;
+    for (const AtlasFile& f : atlases) total += std::filesystem::file_size(f.path, ec) + 4;
+    g.reserve(total + (size_t(64) << 20));
+  }
   for (size_t a = 0; a < atlases.size(); ++a) {
     ordered_json image;
     if (opt.separate) {

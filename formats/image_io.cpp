@@ -97,6 +97,12 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
     lv.height = h;
     lv.texels.resize(size_t(w) * h);
   };
+  // 8-bit samples through a table: the same floats as the sRGB curve per texel.
+  float colour[256], alpha[256];
+  for (int v = 0; v < 256; ++v) {
+    alpha[v] = float(v) * (1.0f / 255.0f);
+    colour[v] = srgb ? SrgbEncoder::linear_from_srgb(alpha[v]) : alpha[v];
+  }
   if (std::strcmp(fmt, "png") == 0) {
     // PNG, the common texture format, needs no OpenImageIO.
     PngPixels px;
@@ -104,31 +110,39 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
     if (too_large) return Status::error(err);
     if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as png: " + err);
     finish(px.width, px.height);
-    const float scale = px.sixteen_bit ? 1.0f / 65535.0f : 1.0f / 255.0f;
-    for (size_t i = 0; i < lv.texels.size(); ++i)
-      for (int c = 0; c < 4; ++c) lv.texels[i][c] = float(px.sixteen_bit ? px.rgba16[4 * i + c] : px.rgba8[4 * i + c]) * scale;
-  } else {
-    StatusOr<const OiioModule*> m = oiio();
-    if (!m.ok()) return Status::error("image '" + name + "': " + m.status().message());
-    OiioSource src;
-    src.bytes = bytes.data();
-    src.size = bytes.size();
-    src.format = fmt;
-    OiioPixels px;
-    std::string err = m.value()->read(src, true, check, &px);
-    if (too_large) return Status::error(err);
-    if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as " + fmt + ": " + err);
-    finish(px.width, px.height);
-    const int nc = px.channels;
-    for (size_t i = 0; i < lv.texels.size(); ++i) {
-      const float* p = &px.f32[i * nc];
-      if (nc >= 3) lv.texels[i] = glm::vec4(p[0], p[1], p[2], nc >= 4 ? p[3] : 1.0f);
-      else lv.texels[i] = glm::vec4(p[0], p[0], p[0], nc == 2 ? p[1] : 1.0f);
+    if (px.sixteen_bit) {
+      for (size_t i = 0; i < lv.texels.size(); ++i) {
+        glm::vec4& v = lv.texels[i];
+        for (int c = 0; c < 4; ++c) v[c] = float(px.rgba16[4 * i + c]) * (1.0f / 65535.0f);
+        if (srgb)
+          for (int c = 0; c < 3; ++c) v[c] = SrgbEncoder::linear_from_srgb(v[c]);
+      }
+    } else {
+      for (size_t i = 0; i < lv.texels.size(); ++i) {
+        const uint8_t* p = &px.rgba8[4 * i];
+        lv.texels[i] = glm::vec4(colour[p[0]], colour[p[1]], colour[p[2]], alpha[p[3]]);
+      }
     }
+    return lv;
   }
-  if (srgb)
-    for (glm::vec4& v : lv.texels)
-      for (int c = 0; c < 3; ++c) v[c] = SrgbEncoder::linear_from_srgb(v[c]);
+  // JPEG and WebP (8-bit formats) through OpenImageIO.
+  StatusOr<const OiioModule*> m = oiio();
+  if (!m.ok()) return Status::error("image '" + name + "': " + m.status().message());
+  OiioSource src;
+  src.bytes = bytes.data();
+  src.size = bytes.size();
+  src.format = fmt;
+  OiioPixels px;
+  std::string err = m.value()->read(src, false, check, &px);
+  if (too_large) return Status::error(err);
+  if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as " + fmt + ": " + err);
+  finish(px.width, px.height);
+  const int nc = px.channels;
+  for (size_t i = 0; i < lv.texels.size(); ++i) {
+    const uint8_t* p = &px.u8[i * nc];
+    if (nc >= 3) lv.texels[i] = glm::vec4(colour[p[0]], colour[p[1]], colour[p[2]], nc >= 4 ? alpha[p[3]] : 1.0f);
+    else lv.texels[i] = glm::vec4(colour[p[0]], colour[p[0]], colour[p[0]], nc == 2 ? alpha[p[1]] : 1.0f);
+  }
   return lv;
 }
 

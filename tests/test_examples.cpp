@@ -8,6 +8,7 @@
 #include <fstream>
 #include <mutex>
 
+#include "exporter/density.h"
 #include "exporter/pipeline.h"
 #include "exporter/texture.h"
 #include "formats/gltf_reader.h"
@@ -313,4 +314,42 @@ TEST(Examples, FalseColorOfIlluminanceShowsTheBands) {
   });
   ASSERT_GT(n, 100000u);
   EXPECT_EQ(ok, n);
+}
+
+TEST(Examples, TextureLevelsNoChartCanReachAreNotKeptAndChangeNoTexel) {
+  // The reader keeps a texture's mip chain only from the coarsest level that
+  // still has --max-texels-per-metre (docs/ENGINE.md, "Images"): the atlases
+  // must be the same bytes as with every level kept, and the memory smaller.
+  EXPECT_EQ(first_reachable_level(512, 512, 1.0, 50.0), 3);  // 512 texels/m: levels of 256, 128, 64 per metre reach 50
+  EXPECT_EQ(first_reachable_level(64, 64, 1.0, 50.0), 0);
+  EXPECT_EQ(first_reachable_level(100, 100, 1.0, 50.0), 0);  // exactly 2x: the 1 % margin keeps level 0
+  EXPECT_EQ(first_reachable_level(512, 512, 0.0, 50.0), 0);  // no uv area somewhere: every level
+  size_t dropped_somewhere = 0;
+  for (const char* ex : {"spot_room", "lit_panel"})
+    for (double cap : {3.0, 8.0, 20.0}) {
+      SCOPED_TRACE(std::string(ex) + " at " + std::to_string(cap) + " texels/m");
+      ReadOptions all, reachable;
+      reachable.max_texels_per_metre = cap;
+      StatusOr<Scene> a = read_gltf(test::source_path(std::string("examples/") + ex + "/scene.gltf"), all);
+      StatusOr<Scene> b = read_gltf(test::source_path(std::string("examples/") + ex + "/scene.gltf"), reachable);
+      ASSERT_TRUE(a.ok() && b.ok());
+      size_t texels_all = 0, texels_kept = 0;
+      for (size_t t = 0; t < a.value().textures.size(); ++t) {
+        const Texture& ta = a.value().textures[t];
+        const Texture& tb = b.value().textures[t];
+        EXPECT_EQ(tb.width(), ta.width());  // the source size stays what the density rule sees
+        EXPECT_EQ(tb.levels.back().texels, ta.levels.back().texels);
+        for (const TextureLevel& l : ta.levels) texels_all += l.texels.size();
+        for (const TextureLevel& l : tb.levels) texels_kept += l.texels.size();
+        dropped_somewhere += tb.first_level > 0;
+      }
+      ExportSettings st;
+      st.density.max_texels_per_metre = cap;
+      InMemory x = bake(a.value(), st), y = bake(b.value(), st);
+      ASSERT_EQ(x.atlases.size(), y.atlases.size());
+      for (size_t i = 0; i < x.atlases.size(); ++i) EXPECT_TRUE(x.atlases[i] == y.atlases[i]) << "atlas " << i;
+      EXPECT_EQ(x.baked.stats.max_nits, y.baked.stats.max_nits);
+      if (cap == 3.0) EXPECT_LT(texels_kept * 4, texels_all);
+    }
+  EXPECT_GT(dropped_somewhere, 0u) << "no texture lost a level: the test tests nothing";
 }

@@ -2,6 +2,10 @@
 //   lumitex_bench generate BOXES SUBDIV TEXTURED OUT_DIR
 //       writes OUT_DIR/scene.gltf (+ scene.bin, texture): BOXES boxes of 2 m, each
 //       face SUBDIV x SUBDIV quads, lit by a few point lights; TEXTURED 0 or 1.
+//   lumitex_bench generate-paper BOXES TEXTURES OUT_DIR
+//       the paper's kind of scene: TEXTURES distinct PNG and JPEG textures
+//       (64-512 texels square) on disk, one per box face in turn; translucent
+//       double-sided and emitting materials among them.
 //   lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]
 //       runs the pipeline up to packing at a fixed density, then times the bake
 //       kernel (rasterize + luminance) and the display mapping (tone map, sRGB,
@@ -125,6 +129,138 @@ static int generate(int boxes, int subdiv, bool textured, const std::string& out
   return 0;
 }
 
+// The paper's kind of scene: BOXES boxes of 2 m (faces 8 x 8 quads, one
+// primitive per face) whose faces use TEXTURES distinct source textures, on disk
+// as a user's export would have them: 64, 128, 256 and 512 texels square in
+// turn, PNG and JPEG in turn. Every tenth material is double-sided and
+// translucent (ktd 0.3, with back-side illuminance), every fiftieth emits.
+static int generate_paper(int boxes, int textures, const std::string& out) {
+  std::filesystem::create_directories(out);
+  const int subdiv = 8;
+  const int grid = int(std::ceil(std::sqrt(double(boxes))));
+  const glm::dvec3 lights[3] = {{grid * 1.0, 12.0, grid * 1.0}, {grid * 3.0, 6.0, grid * 0.5}, {grid * 0.5, 4.0, grid * 3.0}};
+  const double cd[3] = {2e6, 3e5, 2e5};
+  nlohmann::json doc = {{"asset", {{"version", "2.0"}, {"generator", "lumitex_bench generate-paper"}}}, {"scene", 0}};
+  nlohmann::json nodes = nlohmann::json::array(), meshes = nlohmann::json::array(), accessors = nlohmann::json::array(),
+                 views = nlohmann::json::array(), images = nlohmann::json::array(), texs = nlohmann::json::array(),
+                 mats = nlohmann::json::array();
+  std::vector<uint8_t> bin;
+  auto view = [&](const void* d, size_t n) {
+    while (bin.size() % 4) bin.push_back(0);
+    views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}});
+    bin.insert(bin.end(), (const uint8_t*)d, (const uint8_t*)d + n);
+    return int(views.size()) - 1;
+  };
+  size_t texture_bytes = 0;
+  for (int t = 0; t < textures; ++t) {
+    const int size = 64 << (t % 4);
+    const bool jpeg = t % 2 == 1;
+    // Distinct content: a tint and stripe frequencies from the index.
+    const uint32_t h = uint32_t(t) * 2654435761u;
+    const float tint[3] = {0.5f + float(h & 255) / 512.0f, 0.5f + float((h >> 8) & 255) / 512.0f, 0.5f + float((h >> 16) & 255) / 512.0f};
+    const double fx = 0.02 + 0.002 * (t % 37), fy = 0.015 + 0.003 * (t % 23);
+    std::vector<uint8_t> px(size_t(size) * size * 3);
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        double v = 0.55 + 0.35 * std::sin(x * fx * 512.0 / size) * std::cos(y * fy * 512.0 / size);
+        for (int c = 0; c < 3; ++c) px[(size_t(y) * size + x) * 3 + c] = uint8_t(std::lround(255.0 * std::min(1.0, v * tint[c])));
+      }
+    char name[64];
+    std::snprintf(name, sizeof name, "tex_%05d.%s", t, jpeg ? "jpg" : "png");
+    ImageWriteOptions o;
+    o.format = jpeg ? ImageFormat::Jpeg : ImageFormat::Png;
+    Status st = write_image_rgb(out + "/" + name, size, size, px.data(), o);
+    if (!st.ok()) { std::fprintf(stderr, "%s\n", st.message().c_str()); return 1; }
+    texture_bytes += std::filesystem::file_size(out + "/" + name);
+    images.push_back({{"uri", name}});
+    texs.push_back({{"source", t}});
+    nlohmann::json m = {{"name", "m" + std::to_string(t)},
+                        {"pbrMetallicRoughness", {{"baseColorFactor", {0.8, 0.8, 0.8, 1}}, {"metallicFactor", 0},
+                                                  {"baseColorTexture", {{"index", t}}}}}};
+    if (t % 10 == 3) {
+      m["doubleSided"] = true;
+      m["extensions"]["KHR_materials_diffuse_transmission"] = {{"diffuseTransmissionFactor", 0.3}};
+    }
+    if (t % 50 == 7) {
+      m["emissiveFactor"] = {1.0, 0.9, 0.7};
+      m["extensions"]["KHR_materials_emissive_strength"] = {{"emissiveStrength", 200.0}};
+    }
+    mats.push_back(m);
+  }
+  std::vector<float> pos, lux, back, uv;
+  std::vector<uint32_t> idx;
+  for (int b = 0; b < boxes; ++b) {
+    glm::dvec3 o(4.0 * (b % grid), 0.0, 4.0 * (b / grid));
+    nlohmann::json prims = nlohmann::json::array();
+    for (int f = 0; f < 6; ++f) {
+      pos.clear(); lux.clear(); back.clear(); uv.clear(); idx.clear();
+      const int material = (b * 6 + f) % textures;
+      const bool translucent = material % 10 == 3;
+      int axis = f / 2;
+      double sgn = f % 2 ? -1.0 : 1.0;
+      glm::dvec3 n(0.0);
+      n[axis] = sgn;
+      glm::dvec3 du(0.0), dv(0.0);
+      du[(axis + 1) % 3] = 2.0;
+      dv[(axis + 2) % 3] = 2.0;
+      if (sgn < 0) std::swap(du, dv);
+      glm::dvec3 corner = o + glm::dvec3(1.0) + n - 0.5 * du - 0.5 * dv;
+      for (int j = 0; j <= subdiv; ++j)
+        for (int i = 0; i <= subdiv; ++i) {
+          glm::dvec3 p = corner + du * (double(i) / subdiv) + dv * (double(j) / subdiv);
+          double e = 5.0;
+          for (int l = 0; l < 3; ++l) {
+            glm::dvec3 d = lights[l] - p;
+            double c = glm::dot(glm::normalize(d), n);
+            if (c > 0) e += cd[l] * c / glm::dot(d, d);
+          }
+          pos.insert(pos.end(), {float(p.x), float(p.y), float(p.z)});
+          lux.insert(lux.end(), {float(e), float(e * 0.95), float(e * 0.85)});
+          back.insert(back.end(), {float(0.2 * e), float(0.2 * e), float(0.2 * e)});
+          uv.insert(uv.end(), {float(2.0 * i / subdiv), float(2.0 * j / subdiv)});
+        }
+      for (int j = 0; j < subdiv; ++j)
+        for (int i = 0; i < subdiv; ++i) {
+          uint32_t a = j * (subdiv + 1) + i;
+          idx.insert(idx.end(), {a, a + 1, a + subdiv + 2, a, a + subdiv + 2, a + subdiv + 1});
+        }
+      const size_t nv = pos.size() / 3;
+      nlohmann::json attrs;
+      accessors.push_back({{"bufferView", view(pos.data(), pos.size() * 4)}, {"componentType", 5126}, {"type", "VEC3"}, {"count", nv}});
+      attrs["POSITION"] = accessors.size() - 1;
+      accessors.push_back({{"bufferView", view(lux.data(), lux.size() * 4)}, {"componentType", 5126}, {"type", "VEC3"}, {"count", nv}});
+      attrs["_ILLUMINANCE_FRONT"] = accessors.size() - 1;
+      if (translucent) {
+        accessors.push_back({{"bufferView", view(back.data(), back.size() * 4)}, {"componentType", 5126}, {"type", "VEC3"}, {"count", nv}});
+        attrs["_ILLUMINANCE_BACK"] = accessors.size() - 1;
+      }
+      accessors.push_back({{"bufferView", view(uv.data(), uv.size() * 4)}, {"componentType", 5126}, {"type", "VEC2"}, {"count", nv}});
+      attrs["TEXCOORD_0"] = accessors.size() - 1;
+      accessors.push_back({{"bufferView", view(idx.data(), idx.size() * 4)}, {"componentType", 5125}, {"type", "SCALAR"}, {"count", idx.size()}});
+      prims.push_back({{"attributes", attrs}, {"indices", accessors.size() - 1}, {"material", material}});
+    }
+    meshes.push_back({{"name", "box" + std::to_string(b)}, {"primitives", prims}});
+    nodes.push_back({{"name", "box" + std::to_string(b)}, {"mesh", b}});
+  }
+  std::vector<int> roots(boxes);
+  for (int b = 0; b < boxes; ++b) roots[b] = b;
+  doc["scenes"] = {{{"nodes", roots}}};
+  doc["nodes"] = nodes;
+  doc["meshes"] = meshes;
+  doc["materials"] = mats;
+  doc["images"] = images;
+  doc["textures"] = texs;
+  doc["accessors"] = accessors;
+  doc["bufferViews"] = views;
+  doc["buffers"] = {{{"uri", "scene.bin"}, {"byteLength", bin.size()}}};
+  doc["extensionsUsed"] = {"KHR_materials_diffuse_transmission", "KHR_materials_emissive_strength"};
+  std::ofstream(out + "/scene.bin", std::ios::binary).write((const char*)bin.data(), bin.size());
+  std::ofstream(out + "/scene.gltf") << doc.dump();
+  std::printf("generated %s: %d boxes, %zu triangles, %d textures (%.1f MB on disk)\n", out.c_str(), boxes,
+              size_t(boxes) * 12 * subdiv * subdiv, textures, texture_bytes / 1e6);
+  return 0;
+}
+
 static double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 static int kernel(const std::string& path, double tpm, int threads) {
@@ -217,11 +353,14 @@ static int png(int level, int repeats, int argc, char** argv) {
 
 int main(int argc, char** argv) {
   if (argc >= 5 && std::strcmp(argv[1], "png") == 0) return png(std::atoi(argv[2]), std::atoi(argv[3]), argc - 4, argv + 4);
+  if (argc >= 5 && std::strcmp(argv[1], "generate-paper") == 0)
+    return generate_paper(std::atoi(argv[2]), std::atoi(argv[3]), argv[4]);
   if (argc >= 6 && std::strcmp(argv[1], "generate") == 0)
     return generate(std::atoi(argv[2]), std::atoi(argv[3]), std::atoi(argv[4]) != 0, argv[5]);
   if (argc >= 4 && std::strcmp(argv[1], "kernel") == 0)
     return kernel(argv[2], std::atof(argv[3]), argc >= 5 ? std::atoi(argv[4]) : 0);
   std::fprintf(stderr, "usage: lumitex_bench generate BOXES SUBDIV TEXTURED OUT_DIR\n"
+                       "       lumitex_bench generate-paper BOXES TEXTURES OUT_DIR\n"
                        "       lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]\n"
                        "       lumitex_bench png LEVEL REPEATS ATLAS.png...\n");
   return 2;

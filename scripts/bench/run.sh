@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
-# Benchmarks (not tests): the bake kernel's throughput and the whole export's
-# time and peak memory on generated scenes of 10k..2M triangles, and the PNG
-# zlib level's trade of time against bytes. Prints a Markdown report; the
-# figures in docs/BENCHMARKS.md come from it.
+# Benchmarks (not tests): the bake kernel's throughput, the whole export's
+# time and peak memory on generated scenes of 10k..10M triangles (with the
+# fitted exponent of time and memory against triangles, plotted into
+# docs/images/scaling.svg), and the PNG level's trade of time against bytes.
+# Prints a Markdown report; the figures in docs/BENCHMARKS.md come from it.
 #   scripts/bench/run.sh [WORK_DIR] [SECTIONS]
 #     WORK_DIR default /tmp/lumitex-bench; SECTIONS a list of kernel, export, png,
-#     filters (default all). Run it on an otherwise idle machine.
+#     encoder (default all). Run it on an otherwise idle machine.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
 scripts/setup.sh >/dev/null 2>&1 || scripts/setup.sh
 work=${1:-/tmp/lumitex-bench}
-sections=${2:-kernel export png filters}
+sections=${2:-kernel export png encoder}
 want() { case " $sections " in *" $1 "*) return 0;; esac; return 1; }
 mkdir -p "$work"
 B=build/lumitex_bench
@@ -24,7 +25,7 @@ echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2/1048576}
 echo
 
 # Scenes: boxes of 2 m, each face 8 x 8 quads (768 triangles a box).
-for spec in "13:10k" "130:100k" "1302:1M" "2604:2M"; do
+for spec in "13:10k" "130:100k" "1302:1M" "2604:2M" "13020:10M"; do
   boxes=${spec%%:*}; name=${spec##*:}
   [ -f "$work/$name/scene.gltf" ] || $B generate "$boxes" 8 0 "$work/$name" >/dev/null
 done
@@ -56,12 +57,13 @@ python3 -c "import json,sys; r=json.loads(sys.argv[1]); print(f\"{r['map_texels_
 echo
 fi
 
-if want export || want filters; then
-echo "## Whole export (atlases, VRML and glTF), $TPM texels per metre, PNG level 6 unfiltered (the default), 2 threads"
+if want export || want encoder; then
+echo "## Whole export (atlases, VRML and glTF), $TPM texels per metre, PNG at the default level, 2 threads"
 echo
 echo "| triangles | atlases | texels | wall s | peak RSS MB | read | charts | density | bake+encode | meshes | PNG encode CPU s | VRML s | glTF s | .wrl MB | .glb MB |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-for name in 10k 100k 1M 2M; do
+rm -f "$work/scaling.jsonl"
+for name in 10k 100k 1M 2M 10M; do
   out="$work/out_$name"
   rm -rf "$out"
   /usr/bin/time -f "%e %M" -o "$work/time.txt" $L export "$work/$name/scene.gltf" -o "$out" \
@@ -75,17 +77,23 @@ print(f"| {r['input_triangles']:,} | {r['atlases']['count']} | {r['texels']['bak
       f"{int(sys.argv[3])/1024:.0f} | {t['read']:.2f} | {t['charts']:.2f} | {t['density']:.2f} | {t['bake']:.2f} | "
       f"{t['meshes']:.2f} | {t['png_encode_cpu_within_bake']:.2f} | {t.get('write_vrml_concurrent', 0):.2f} | "
       f"{t.get('write_gltf_concurrent', 0):.2f} | {b.get('scene.wrl', 0)/1e6:.1f} | {b.get('scene.glb', 0)/1e6:.1f} |")
+with open(sys.argv[1].rsplit("/", 2)[0] + "/scaling.jsonl", "a") as f:
+    f.write(json.dumps({"triangles": r["input_triangles"], "texels": r["texels"]["baked"], "wall_s": float(sys.argv[2]),
+                        "peak_mb": int(sys.argv[3]) / 1024}) + "\n")
 PY
+  [ "$name" = 10M ] || [ "$name" = 2M ] || rm -rf "$out"
 done
+echo
+python3 scripts/bench/scaling.py "$work/scaling.jsonl" docs/images/scaling.svg
 echo
 fi
 
 if want png; then
-echo "## PNG zlib level on the 2M-triangle scene"
+echo "## PNG level (libdeflate) on the 2M-triangle scene"
 echo
-echo "| level (unfiltered) | wall s | atlas bytes | PNG encode CPU s |"
+echo "| level | wall s | atlas bytes | PNG encode CPU s |"
 echo "|---|---|---|---|"
-for level in 0 1 2 4 6 9; do
+for level in 0 1 4 6 7 9 12; do
   out="$work/png_$level"
   rm -rf "$out"
   /usr/bin/time -f "%e %M" -o "$work/time.txt" $L export "$work/2M/scene.gltf" -o "$out" \
@@ -99,21 +107,19 @@ done
 echo
 fi
 
-if want filters; then
-echo "## PNG row filters: re-encoding the first 4 atlases of the 2M scene (1 thread)"
+if want encoder; then
+echo "## PNG encoder against zlib level 6 on the same rows: the first 8 atlases of the 2M scene (1 thread, best of 3)"
 echo
-echo "| level | filter | seconds | bytes |"
-echo "|---|---|---|---|"
-atl=$(ls "$work"/out_2M/scene_atlas_0[0-3].png)
-for level in 1 4 6; do
-  for filter in 0 8 16 128; do
-    r=$($B png $level $filter $atl)
-    python3 - "$r" <<'PY'
+echo "| libdeflate level | Mpx/s | bytes | zlib-6 Mpx/s | zlib-6 bytes | speed / zlib-6 | bytes / zlib-6 |"
+echo "|---|---|---|---|---|---|---|"
+atl=$(ls "$work"/out_2M/scene_atlas_0[0-7].png)
+for level in 4 6 7 8 9; do
+  r=$($B png $level 3 $atl)
+  python3 - "$r" <<'PY'
 import json, sys
 r = json.loads(sys.argv[1])
-names = {0: "adaptive (libpng's choice)", 8: "none", 16: "sub", 128: "paeth"}
-print(f"| {r['level']} | {names[r['filter']]} | {r['seconds']:.3f} | {r['bytes']:,} |")
+print(f"| {r['level']} | {r['png_mpx_per_s']:.1f} | {r['png_bytes']:,} | {r['zlib6_mpx_per_s']:.1f} | {r['zlib6_bytes']:,} | "
+      f"{r['speed_ratio']:.2f} | {r['bytes_ratio']:.3f} |")
 PY
-  done
 done
 fi
