@@ -5,7 +5,7 @@ exponent of a power law fitted on log-log axes (1 is linear), and a plot.
     scripts/bench/scaling.py SCALING.jsonl OUT.svg
 
 SCALING.jsonl: one JSON object a line with triangles, texels, wall_s and
-peak_mb (scripts/bench/run.sh writes it). The fit uses the scenes of 100k
+peak_mb (scripts/bench/run.sh writes it). The fit uses the scenes of 50k
 triangles and more (below, the fixed cost of a process dominates); the plot
 shows every scene, with a line of slope 1 through the largest for reference.
 Prints a Markdown summary. Standard library only."""
@@ -26,10 +26,17 @@ def fit(xs, ys):
 
 
 def readable(v):
+    """10 k, 2 M: two significant digits and a unit prefix."""
     for unit, scale in (("M", 1e6), ("k", 1e3)):
-        if v >= scale:
-            return ("%g" % round(v / scale, 1)) + " " + unit
+        if v >= 0.95 * scale:
+            x = v / scale
+            return ("%d" % round(x) if x >= 10 else "%.2g" % x) + " " + unit
     return "%g" % v
+
+
+def value_label(y):
+    """87, 16.4, 3,002: three significant digits at most, no exponent."""
+    return "{:,.0f}".format(y) if y >= 100 else "%.3g" % y
 
 
 def panel(rows, key, label, x0, width, height, fitted):
@@ -46,7 +53,9 @@ def panel(rows, key, label, x0, width, height, fitted):
     def py(y):
         return top + h - (math.log10(y) - ly0) / (ly1 - ly0) * h
 
-    out = ['<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="#444"/>' % (left, top, w, h)]
+    clip = "clip%d" % x0
+    out = ['<clipPath id="%s"><rect x="%d" y="%d" width="%d" height="%d"/></clipPath>' % (clip, left, top, w, h),
+           '<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="#444"/>' % (left, top, w, h)]
     for e in range(math.ceil(lx0), math.floor(lx1) + 1):
         x = px(10 ** e)
         out.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (x, top, x, top + h))
@@ -57,17 +66,17 @@ def panel(rows, key, label, x0, width, height, fitted):
         out.append('<text x="%d" y="%.1f" text-anchor="end">%s</text>' % (left - 6, y + 4, readable(10 ** e)))
     slope, icpt = fitted
     big = max(rows, key=lambda r: r["triangles"])
-    fx = [r["triangles"] for r in rows if r["triangles"] >= 100000]
+    fx = [r["triangles"] for r in rows if r["triangles"] >= 50000]
     if fx:
         a, b = min(fx), max(fx)
-        out.append('<line x1="%.1f" y1="%.1f" x2="%.1f" y2="%.1f" stroke="#c33" stroke-width="2"/>'
-                   % (px(a), py(math.exp(icpt) * a ** slope), px(b), py(math.exp(icpt) * b ** slope)))
+        out.append('<line x1="%.1f" y1="%.1f" x2="%.1f" y2="%.1f" stroke="#c33" stroke-width="2" clip-path="url(#%s)"/>'
+                   % (px(a), py(math.exp(icpt) * a ** slope), px(b), py(math.exp(icpt) * b ** slope), clip))
     a = min(xs)
-    out.append('<line x1="%.1f" y1="%.1f" x2="%.1f" y2="%.1f" stroke="#888" stroke-dasharray="5,4"/>'
-               % (px(a), py(big[key] * a / big["triangles"]), px(big["triangles"]), py(big[key])))
+    out.append('<line x1="%.1f" y1="%.1f" x2="%.1f" y2="%.1f" stroke="#888" stroke-dasharray="5,4" clip-path="url(#%s)"/>'
+               % (px(a), py(big[key] * a / big["triangles"]), px(big["triangles"]), py(big[key]), clip))
     for x, y in zip(xs, ys):
         out.append('<circle cx="%.1f" cy="%.1f" r="4" fill="#226"/>' % (px(x), py(y)))
-        out.append('<text x="%.1f" y="%.1f" font-size="11">%s</text>' % (px(x) + 6, py(y) - 6, "%.3g" % y))
+        out.append('<text x="%.1f" y="%.1f" font-size="11">%s</text>' % (px(x) + 6, py(y) - 6, value_label(y)))
     out.append('<text x="%.1f" y="%d" text-anchor="middle">triangles</text>' % (left + w / 2, top + h + 40))
     out.append('<text x="%.1f" y="%d" text-anchor="middle" font-weight="bold">%s: exponent %.2f (fit, red; '
                'dashed: linear)</text>' % (left + w / 2, top - 14, label, slope))
@@ -77,9 +86,9 @@ def panel(rows, key, label, x0, width, height, fitted):
 def main():
     rows = [json.loads(line) for line in open(sys.argv[1]) if line.strip()]
     rows.sort(key=lambda r: r["triangles"])
-    big = [r for r in rows if r["triangles"] >= 100000]
+    big = [r for r in rows if r["triangles"] >= 50000]
     if len(big) < 2:
-        sys.exit("scaling.py: need two scenes of 100k triangles or more")
+        sys.exit("scaling.py: need two scenes of 50k triangles or more")
     t_fit = fit([r["triangles"] for r in big], [r["wall_s"] for r in big])
     m_fit = fit([r["triangles"] for r in big], [r["peak_mb"] for r in big])
     tx_fit = fit([r["triangles"] for r in big], [r["texels"] for r in big])
@@ -89,7 +98,7 @@ def main():
     svg += panel(rows, "wall_s", "wall time, s", 0, width, height, t_fit)
     svg += panel(rows, "peak_mb", "peak memory, MB", width, width, height, m_fit)
     svg.append('<text x="%d" y="%d" font-size="11" fill="#555">lumitex export, generated boxes, 50 texels/m, '
-               '2 threads; fit over scenes of 100k triangles and more</text>' % (70, height - 12))
+               '2 threads; fit over scenes of 50k triangles and more</text>' % (70, height - 12))
     svg.append("</svg>")
     with open(sys.argv[2], "w") as f:
         f.write("\n".join(svg) + "\n")
