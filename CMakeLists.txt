@@ -42,6 +42,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 find_package(draco REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
@@ -78,6 +79,7 @@ add_library(lumitex_formats STATIC
   formats/gltf_prescan.cpp
   formats/image_io.cpp
   formats/png_codec.cpp
+  formats/jpeg_codec.cpp
   formats/report_json.cpp
   formats/false_color_table.cpp
   formats/output_dir.cpp
@@ -95,7 +97,7 @@ add_library(lumitex_formats STATIC
 target_include_directories(lumitex_formats PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(lumitex_formats SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(lumitex_formats PUBLIC lumitex_engine
-  PRIVATE PkgConfig::DEFLATE PkgConfig::SPNG draco::draco nlohmann_json::nlohmann_json ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  PRIVATE PkgConfig::DEFLATE PkgConfig::SPNG PkgConfig::TURBOJPEG draco::draco nlohmann_json::nlohmann_json ZLIB::ZLIB ${CMAKE_DL_LIBS})
 target_compile_options(lumitex_formats PRIVATE ${LUMITEX_WARNINGS})
 # OpenImageIO, in a module the formats library loads on first use
 # (formats/oiio_module.h): a process that reads no image and writes PNG only

@@ -351,13 +351,26 @@ struct Reader {
     std::vector<Status> errors(pending.size());
     tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
       Texture& tex = scene.textures[i];
-      StatusOr<TextureLevel> lv = decode_image(tex.name, model.images[pending[i].image].image, pending[i].srgb, max_memory);
+      const std::vector<uint8_t>& bytes = model.images[pending[i].image].image;
+      // A JPEG is decoded at the first level the charts can reach (down to 1/8
+      // of its size) by the decoder's own scaling.
+      int w = 0, h = 0, reach = 0;
+      if (opt.max_texels_per_metre > 0 && encoded_image_size(bytes, &w, &h))
+        reach = first_reachable_level(w, h, uv[i], opt.max_texels_per_metre);
+      StatusOr<TextureLevel> lv = decode_image(tex.name, bytes, pending[i].srgb, max_memory, std::min(reach, 3));
       if (!lv.ok()) {
         errors[i] = Status::error(path + ": " + lv.status().message());
         return;
       }
+      int reduced = 0;  // decode_image returns a JPEG at w / 2^reduced
+      while (reduced < 3 && (w >> reduced) > lv.value().width) ++reduced;
       tex.levels.push_back(lv.take());
       build_mips(tex);
+      if (reduced > 0) {  // levels[0] is the source's level `reduced`
+        tex.first_level = reduced;
+        tex.source_width = w;
+        tex.source_height = h;
+      }
       if (opt.max_texels_per_metre > 0)
         drop_finer_levels(tex, first_reachable_level(tex.width(), tex.height(), uv[i], opt.max_texels_per_metre));
     });

@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "exporter/tonemap.h"
+#include "formats/jpeg_codec.h"
 #include "formats/oiio_module.h"
 #include "formats/png_codec.h"
 
@@ -78,7 +79,28 @@ const char* format_by_content(const std::vector<uint8_t>& b) {
 
 }  // namespace
 
-StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb, uint64_t max_bytes) {
+bool encoded_image_size(const std::vector<uint8_t>& bytes, int* width, int* height) {
+  if (is_png(bytes.data(), bytes.size())) {
+    PngPixels px;
+    bool got = false;
+    decode_png(bytes.data(), bytes.size(), [&](int w, int h, int) {
+      *width = w;
+      *height = h;
+      got = true;
+      return std::string("size only");
+    }, &px);
+    return got;
+  }
+  if (is_jpeg(bytes.data(), bytes.size())) {
+    int nc = 0;
+    bool supported = false;
+    return jpeg_header(bytes.data(), bytes.size(), width, height, &nc, &supported).empty();
+  }
+  return false;
+}
+
+StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb, uint64_t max_bytes,
+                                    int reduce) {
   const char* fmt = format_by_content(bytes);
   if (!fmt) return Status::error("image '" + name + "' is not a PNG, JPEG or WebP image (" + std::to_string(bytes.size()) + " bytes)");
   bool too_large = false;
@@ -125,7 +147,28 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
     }
     return lv;
   }
-  // JPEG and WebP (8-bit formats) through OpenImageIO.
+  if (std::strcmp(fmt, "jpeg") == 0) {
+    int w = 0, h = 0, nc = 0;
+    bool supported = false;
+    std::string err = jpeg_header(bytes.data(), bytes.size(), &w, &h, &nc, &supported);
+    if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as jpeg: " + err);
+    if (supported) {
+      const int r = reduce > 0 && reduce <= 3 && w % (1 << reduce) == 0 && h % (1 << reduce) == 0 ? reduce : 0;
+      std::string refused = check(w >> r, h >> r, nc);
+      if (!refused.empty()) return Status::error(refused);
+      JpegPixels px;
+      err = decode_jpeg(bytes.data(), bytes.size(), r, &px);
+      if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as jpeg: " + err);
+      finish(px.width, px.height);
+      for (size_t i = 0; i < lv.texels.size(); ++i) {
+        const uint8_t* p = &px.samples[i * px.channels];
+        lv.texels[i] = px.channels == 1 ? glm::vec4(colour[p[0]], colour[p[0]], colour[p[0]], 1.0f)
+                                        : glm::vec4(colour[p[0]], colour[p[1]], colour[p[2]], 1.0f);
+      }
+      return lv;
+    }
+  }
+  // WebP and CMYK JPEG (8-bit formats) through OpenImageIO.
   StatusOr<const OiioModule*> m = oiio();
   if (!m.ok()) return Status::error("image '" + name + "': " + m.status().message());
   OiioSource src;

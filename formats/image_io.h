@@ -1,6 +1,8 @@
 // Images in and out. PNG is read and written without OpenImageIO
-// (formats/png_codec.cpp: libspng, libdeflate); JPEG, WebP, EXR and the rest go
-// through OpenImageIO, loaded on first use (formats/oiio_module.h).
+// (formats/png_codec.cpp: libspng, libdeflate), JPEG is read without it
+// (formats/jpeg_codec.cpp: libjpeg-turbo); WebP, CMYK JPEG, EXR, writing JPEG
+// and WebP and the rest go through OpenImageIO, loaded on first use
+// (formats/oiio_module.h).
 #pragma once
 #include <cstdint>
 #include <string>
@@ -16,8 +18,15 @@ namespace lumitex {
 // srgb: decode the colour channels through the sRGB curve (alpha stays linear).
 // Refuses, before decoding, an image whose float texels and mip chain would need
 // more than `max_bytes`.
+// reduce (0..3): a JPEG whose size 2^reduce divides is decoded at 1 / 2^reduce
+// of it (by the decoder's DCT scaling); other images come whole. The caller
+// tells which from the level's size.
 StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb,
-                                    uint64_t max_bytes = uint64_t(8) << 30);
+                                    uint64_t max_bytes = uint64_t(8) << 30, int reduce = 0);
+
+// The size of an encoded PNG or JPEG from its header; false for other formats
+// or a header that does not parse (decoding then says why).
+bool encoded_image_size(const std::vector<uint8_t>& bytes, int* width, int* height);
 
 // libdeflate's levels; docs/BENCHMARKS.md, "PNG", has the measurements.
 constexpr int kPngMaxLevel = 12;

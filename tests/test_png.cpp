@@ -1,13 +1,17 @@
-// PNG without OpenImageIO: lumitex's libdeflate writer and libspng reader give
-// back exactly the pixels written, for every channel count and level, and agree
-// with OpenImageIO (libpng) on files lumitex did not write: 16-bit, palette
-// with transparency, grey. And the point of it: a PNG export of a scene with
-// PNG textures never loads OpenImageIO, while a JPEG export does.
+// PNG and JPEG without OpenImageIO: lumitex's libdeflate writer and libspng
+// reader give back exactly the pixels written, for every channel count and
+// level, and agree with OpenImageIO (libpng) on files lumitex did not write:
+// 16-bit, palette with transparency, grey; libjpeg-turbo gives OpenImageIO's
+// JPEG samples, and at 1/2-1/8 of the size nearly its mip levels. And the point
+// of it: a PNG export of a scene with PNG or JPEG textures never loads
+// OpenImageIO, while a JPEG export does.
 #include <gtest/gtest.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <zlib.h>
 
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include "formats/image_io.h"
@@ -218,4 +222,74 @@ TEST(Png, AMissingImageModuleIsAClearError) {
   cmd = std::string("LUMITEX_OIIO_MODULE=/nonexistent/liblumitex_oiio.so ") + LUMITEX_BINARY + " export " +
         test::source_path("examples/spot_room/scene.gltf") + " -o " + out + "/p --quiet";
   EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+TEST(Jpeg, DecodedAsOpenImageIoDecodesItAndAtReducedSizes) {
+  const int w = 96, h = 64;
+  std::vector<uint8_t> px = test_pixels(w, h, 3, 11);
+  std::string dir = test::temp_dir("jpeg_decode");
+  ImageWriteOptions o;
+  o.format = ImageFormat::Jpeg;
+  ASSERT_TRUE(write_image_rgb(dir + "/t.jpg", w, h, px.data(), o).ok());
+  std::string text = test::slurp(dir + "/t.jpg");
+  std::vector<uint8_t> bytes(text.begin(), text.end());
+  int sw = 0, sh = 0;
+  ASSERT_TRUE(encoded_image_size(bytes, &sw, &sh));
+  EXPECT_EQ(sw, w);
+  EXPECT_EQ(sh, h);
+  // libjpeg-turbo here, libjpeg through OpenImageIO there: the same samples.
+  OIIO::Filesystem::IOMemReader mem(bytes.data(), bytes.size());
+  OIIO::ImageSpec config;
+  void* proxy = &mem;
+  config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+  auto in = OIIO::ImageInput::open("x.jpg", &config, &mem);
+  ASSERT_TRUE(in);
+  std::vector<uint8_t> ref(size_t(w) * h * 3);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, ref.data()));
+  StatusOr<TextureLevel> full = decode_image("t.jpg", bytes, false);
+  ASSERT_TRUE(full.ok()) << full.status().message();
+  ASSERT_EQ(full.value().width, w);
+  size_t wrong = 0;
+  for (size_t i = 0; i < size_t(w) * h; ++i)
+    for (int c = 0; c < 3; ++c) wrong += std::lround(full.value().texels[i][c] * 255.0f) != ref[3 * i + c];
+  EXPECT_EQ(wrong, 0u);
+  // At 1/2, 1/4, 1/8: that size, and close to the box-filtered mip of the whole.
+  Texture whole;
+  whole.levels.push_back(full.value());
+  build_mips(whole);
+  for (int r = 1; r <= 3; ++r) {
+    StatusOr<TextureLevel> part = decode_image("t.jpg", bytes, false, uint64_t(1) << 30, r);
+    ASSERT_TRUE(part.ok());
+    ASSERT_EQ(part.value().width, w >> r);
+    ASSERT_EQ(part.value().height, h >> r);
+    double diff = 0;
+    for (size_t i = 0; i < part.value().texels.size(); ++i)
+      for (int c = 0; c < 3; ++c) diff += std::fabs(part.value().texels[i][c] - whole.levels[r].texels[i][c]);
+    // Measured 2.6 / 255 at 1/2 on this noise-like content: the DCT low-passes
+    // differently from a 2 x 2 box.
+    EXPECT_LT(diff / (3.0 * part.value().texels.size()), 4.0 / 255) << "level " << r;
+  }
+  // A size 2^r does not divide comes whole.
+  StatusOr<TextureLevel> odd = decode_image("t.jpg", bytes, false, uint64_t(1) << 30, 7);
+  ASSERT_TRUE(odd.ok());
+  EXPECT_EQ(odd.value().width, w);
+}
+
+TEST(Jpeg, AJpegTexturedExportLoadsNoOpenImageIo) {
+  // examples/spot_room with its floor texture as a JPEG.
+  std::string dir = test::temp_dir("jpeg_scene");
+  StatusOr<RgbImage> tiles = read_image_rgb8(test::source_path("examples/spot_room/floor_tiles.png"));
+  ASSERT_TRUE(tiles.ok());
+  ImageWriteOptions o;
+  o.format = ImageFormat::Jpeg;
+  ASSERT_TRUE(write_image_rgb(dir + "/floor_tiles.jpg", tiles.value().width, tiles.value().height, tiles.value().pixels.data(), o).ok());
+  std::string gltf = test::slurp(test::source_path("examples/spot_room/scene.gltf"));
+  size_t at = gltf.find("floor_tiles.png");
+  ASSERT_NE(at, std::string::npos);
+  gltf.replace(at, 15, "floor_tiles.jpg");
+  std::filesystem::copy_file(test::source_path("examples/spot_room/scene.bin"), dir + "/scene.bin",
+                             std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(dir + "/scene.gltf") << gltf;
+  EXPECT_EQ(oiio_libraries_loaded("export " + dir + "/scene.gltf -o " + dir + "/out --quiet"), 0);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/out/scene_atlas_00.png"));
 }
