@@ -33,10 +33,49 @@
 
 using namespace lumitex;
 
+// The generated scenes' geometry: face f (0..5) of the 2 m box at `o`, as a
+// subdiv x subdiv grid appended to the arrays (vertex indices continue from the
+// arrays' vertices), with the three point lights' illuminance at each vertex and
+// uv repeating the texture twice across the face.
+struct FaceArrays {
+  std::vector<float> pos, lux, back, uv;  // back: a fifth of the front, for translucent faces
+  std::vector<uint32_t> idx;
+};
+
+static void append_box_face(const glm::dvec3& o, int f, int subdiv, const glm::dvec3 lights[3], const double cd[3], FaceArrays* out) {
+  int axis = f / 2;
+  double sgn = f % 2 ? -1.0 : 1.0;
+  glm::dvec3 n(0.0);
+  n[axis] = sgn;
+  glm::dvec3 du(0.0), dv(0.0);
+  du[(axis + 1) % 3] = 2.0;
+  dv[(axis + 2) % 3] = 2.0;
+  if (sgn < 0) std::swap(du, dv);
+  glm::dvec3 corner = o + glm::dvec3(1.0) + n - 0.5 * du - 0.5 * dv;
+  uint32_t base = uint32_t(out->pos.size() / 3);
+  for (int j = 0; j <= subdiv; ++j)
+    for (int i = 0; i <= subdiv; ++i) {
+      glm::dvec3 p = corner + du * (double(i) / subdiv) + dv * (double(j) / subdiv);
+      double e = 5.0;
+      for (int l = 0; l < 3; ++l) {
+        glm::dvec3 d = lights[l] - p;
+        double c = glm::dot(glm::normalize(d), n);
+        if (c > 0) e += cd[l] * c / glm::dot(d, d);
+      }
+      out->pos.insert(out->pos.end(), {float(p.x), float(p.y), float(p.z)});
+      out->lux.insert(out->lux.end(), {float(e), float(e * 0.95), float(e * 0.85)});
+      out->back.insert(out->back.end(), {float(0.2 * e), float(0.2 * e), float(0.2 * e)});
+      out->uv.insert(out->uv.end(), {float(2.0 * i / subdiv), float(2.0 * j / subdiv)});
+    }
+  for (int j = 0; j < subdiv; ++j)
+    for (int i = 0; i < subdiv; ++i) {
+      uint32_t a = base + j * (subdiv + 1) + i;
+      out->idx.insert(out->idx.end(), {a, a + 1, a + subdiv + 2, a, a + subdiv + 2, a + subdiv + 1});
+    }
+}
+
 static int generate(int boxes, int subdiv, bool textured, const std::string& out) {
   std::filesystem::create_directories(out);
-  std::vector<float> pos, lux, uv;
-  std::vector<uint32_t> idx;
   const int grid = int(std::ceil(std::sqrt(double(boxes))));
   const glm::dvec3 lights[3] = {{grid * 1.0, 12.0, grid * 1.0}, {grid * 3.0, 6.0, grid * 0.5}, {grid * 0.5, 4.0, grid * 3.0}};
   const double cd[3] = {2e6, 3e5, 2e5};
@@ -53,37 +92,12 @@ static int generate(int boxes, int subdiv, bool textured, const std::string& out
   // One mesh per box, so charts, nodes and primitives scale like a real scene.
   for (int b = 0; b < boxes; ++b) {
     glm::dvec3 o(4.0 * (b % grid), 0.0, 4.0 * (b / grid));
-    pos.clear(); lux.clear(); uv.clear(); idx.clear();
-    for (int f = 0; f < 6; ++f) {
-      int axis = f / 2;
-      double sgn = f % 2 ? -1.0 : 1.0;
-      glm::dvec3 n(0.0);
-      n[axis] = sgn;
-      glm::dvec3 du(0.0), dv(0.0);
-      du[(axis + 1) % 3] = 2.0;
-      dv[(axis + 2) % 3] = 2.0;
-      if (sgn < 0) std::swap(du, dv);
-      glm::dvec3 corner = o + glm::dvec3(1.0) + n - 0.5 * du - 0.5 * dv;
-      uint32_t base = uint32_t(pos.size() / 3);
-      for (int j = 0; j <= subdiv; ++j)
-        for (int i = 0; i <= subdiv; ++i) {
-          glm::dvec3 p = corner + du * (double(i) / subdiv) + dv * (double(j) / subdiv);
-          double e = 5.0;
-          for (int l = 0; l < 3; ++l) {
-            glm::dvec3 d = lights[l] - p;
-            double c = glm::dot(glm::normalize(d), n);
-            if (c > 0) e += cd[l] * c / glm::dot(d, d);
-          }
-          pos.insert(pos.end(), {float(p.x), float(p.y), float(p.z)});
-          lux.insert(lux.end(), {float(e), float(e * 0.95), float(e * 0.85)});
-          uv.insert(uv.end(), {float(2.0 * i / subdiv), float(2.0 * j / subdiv)});
-        }
-      for (int j = 0; j < subdiv; ++j)
-        for (int i = 0; i < subdiv; ++i) {
-          uint32_t a = base + j * (subdiv + 1) + i;
-          idx.insert(idx.end(), {a, a + 1, a + subdiv + 2, a, a + subdiv + 2, a + subdiv + 1});
-        }
-    }
+    FaceArrays box;
+    for (int f = 0; f < 6; ++f) append_box_face(o, f, subdiv, lights, cd, &box);
+    const std::vector<float>& pos = box.pos;
+    const std::vector<float>& lux = box.lux;
+    const std::vector<float>& uv = box.uv;
+    const std::vector<uint32_t>& idx = box.idx;
     nlohmann::json attrs;
     int vp = view(pos.data(), pos.size() * 4), ve = view(lux.data(), lux.size() * 4), vi = view(idx.data(), idx.size() * 4);
     size_t nv = pos.size() / 3;
@@ -187,43 +201,19 @@ static int generate_paper(int boxes, int textures, const std::string& out) {
     }
     mats.push_back(m);
   }
-  std::vector<float> pos, lux, back, uv;
-  std::vector<uint32_t> idx;
   for (int b = 0; b < boxes; ++b) {
     glm::dvec3 o(4.0 * (b % grid), 0.0, 4.0 * (b / grid));
     nlohmann::json prims = nlohmann::json::array();
     for (int f = 0; f < 6; ++f) {
-      pos.clear(); lux.clear(); back.clear(); uv.clear(); idx.clear();
       const int material = (b * 6 + f) % textures;
       const bool translucent = material % 10 == 3;
-      int axis = f / 2;
-      double sgn = f % 2 ? -1.0 : 1.0;
-      glm::dvec3 n(0.0);
-      n[axis] = sgn;
-      glm::dvec3 du(0.0), dv(0.0);
-      du[(axis + 1) % 3] = 2.0;
-      dv[(axis + 2) % 3] = 2.0;
-      if (sgn < 0) std::swap(du, dv);
-      glm::dvec3 corner = o + glm::dvec3(1.0) + n - 0.5 * du - 0.5 * dv;
-      for (int j = 0; j <= subdiv; ++j)
-        for (int i = 0; i <= subdiv; ++i) {
-          glm::dvec3 p = corner + du * (double(i) / subdiv) + dv * (double(j) / subdiv);
-          double e = 5.0;
-          for (int l = 0; l < 3; ++l) {
-            glm::dvec3 d = lights[l] - p;
-            double c = glm::dot(glm::normalize(d), n);
-            if (c > 0) e += cd[l] * c / glm::dot(d, d);
-          }
-          pos.insert(pos.end(), {float(p.x), float(p.y), float(p.z)});
-          lux.insert(lux.end(), {float(e), float(e * 0.95), float(e * 0.85)});
-          back.insert(back.end(), {float(0.2 * e), float(0.2 * e), float(0.2 * e)});
-          uv.insert(uv.end(), {float(2.0 * i / subdiv), float(2.0 * j / subdiv)});
-        }
-      for (int j = 0; j < subdiv; ++j)
-        for (int i = 0; i < subdiv; ++i) {
-          uint32_t a = j * (subdiv + 1) + i;
-          idx.insert(idx.end(), {a, a + 1, a + subdiv + 2, a, a + subdiv + 2, a + subdiv + 1});
-        }
+      FaceArrays face;
+      append_box_face(o, f, subdiv, lights, cd, &face);
+      const std::vector<float>& pos = face.pos;
+      const std::vector<float>& lux = face.lux;
+      const std::vector<float>& uv = face.uv;
+      const std::vector<uint32_t>& idx = face.idx;
+      const std::vector<float>& back = face.back;
       const size_t nv = pos.size() / 3;
       nlohmann::json attrs;
       accessors.push_back({{"bufferView", view(pos.data(), pos.size() * 4)}, {"componentType", 5126}, {"type", "VEC3"}, {"count", nv}});
