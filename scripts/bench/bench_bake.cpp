@@ -74,6 +74,14 @@ static void append_box_face(const glm::dvec3& o, int f, int subdiv, const glm::d
     }
 }
 
+// Appends bytes (4-byte aligned) to the generated scene's one buffer as a view.
+static int append_view(std::vector<uint8_t>* bin, nlohmann::json* views, const void* d, size_t n) {
+  while (bin->size() % 4) bin->push_back(0);
+  views->push_back({{"buffer", 0}, {"byteOffset", bin->size()}, {"byteLength", n}});
+  bin->insert(bin->end(), (const uint8_t*)d, (const uint8_t*)d + n);
+  return int(views->size()) - 1;
+}
+
 static int generate(int boxes, int subdiv, bool textured, const std::string& out) {
   std::filesystem::create_directories(out);
   const int grid = int(std::ceil(std::sqrt(double(boxes))));
@@ -83,12 +91,7 @@ static int generate(int boxes, int subdiv, bool textured, const std::string& out
   nlohmann::json nodes = nlohmann::json::array(), meshes = nlohmann::json::array(), accessors = nlohmann::json::array(),
                  views = nlohmann::json::array();
   std::vector<uint8_t> bin;
-  auto view = [&](const void* d, size_t n) {
-    while (bin.size() % 4) bin.push_back(0);
-    views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}});
-    bin.insert(bin.end(), (const uint8_t*)d, (const uint8_t*)d + n);
-    return int(views.size()) - 1;
-  };
+  auto view = [&](const void* d, size_t n) { return append_view(&bin, &views, d, n); };
   // One mesh per box, so charts, nodes and primitives scale like a real scene.
   for (int b = 0; b < boxes; ++b) {
     glm::dvec3 o(4.0 * (b % grid), 0.0, 4.0 * (b / grid));
@@ -159,12 +162,7 @@ static int generate_paper(int boxes, int textures, const std::string& out) {
                  views = nlohmann::json::array(), images = nlohmann::json::array(), texs = nlohmann::json::array(),
                  mats = nlohmann::json::array();
   std::vector<uint8_t> bin;
-  auto view = [&](const void* d, size_t n) {
-    while (bin.size() % 4) bin.push_back(0);
-    views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}});
-    bin.insert(bin.end(), (const uint8_t*)d, (const uint8_t*)d + n);
-    return int(views.size()) - 1;
-  };
+  auto view = [&](const void* d, size_t n) { return append_view(&bin, &views, d, n); };
   size_t texture_bytes = 0;
   for (int t = 0; t < textures; ++t) {
     const int size = 64 << (t % 4);
