@@ -826,7 +826,7 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
   for (const auto& im : r.model.images)
     if (!im.uri.empty() && im.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + uri_decode(im.uri));
   LUMITEX_RETURN_IF_ERROR(validate_scene(r.scene));
-  return r.scene;
+  return std::move(r.scene);  // not a copy: the scene holds every texture and vertex
 }
 
 }  // namespace lumitex
