@@ -71,8 +71,9 @@ StatusOr<const OiioModule*> oiio() {
 }
 
 const char* format_by_content(const std::vector<uint8_t>& b) {
+  // Four bytes of the PNG signature: a damaged rest is the decoder's to report.
   if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return "png";
-  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "jpeg";
+  if (is_jpeg(b.data(), b.size())) return "jpeg";
   if (b.size() >= 12 && b[0] == 'R' && b[1] == 'I' && b[2] == 'F' && b[3] == 'F' && b[8] == 'W' && b[9] == 'E') return "webp";
   return nullptr;
 }
@@ -80,17 +81,7 @@ const char* format_by_content(const std::vector<uint8_t>& b) {
 }  // namespace
 
 bool encoded_image_size(const std::vector<uint8_t>& bytes, int* width, int* height) {
-  if (is_png(bytes.data(), bytes.size())) {
-    PngPixels px;
-    bool got = false;
-    decode_png(bytes.data(), bytes.size(), [&](int w, int h, int) {
-      *width = w;
-      *height = h;
-      got = true;
-      return std::string("size only");
-    }, &px);
-    return got;
-  }
+  if (is_png(bytes.data(), bytes.size())) return png_size(bytes.data(), bytes.size(), width, height);
   if (is_jpeg(bytes.data(), bytes.size())) {
     int nc = 0;
     bool supported = false;

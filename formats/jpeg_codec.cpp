@@ -31,14 +31,14 @@ std::string jpeg_header(const uint8_t* bytes, size_t size, int* width, int* heig
 }
 
 std::string decode_jpeg(const uint8_t* bytes, size_t size, int reduce, JpegPixels* out) {
-  int w = 0, h = 0, nc = 0;
-  bool supported = false;
-  std::string err = jpeg_header(bytes, size, &w, &h, &nc, &supported);
-  if (!err.empty()) return err;
-  if (!supported) return "CMYK/YCCK JPEG";
-  if (reduce < 0 || reduce > 3 || w % (1 << reduce) != 0 || h % (1 << reduce) != 0) return "bad JPEG scale";
   Tj tj(tjInitDecompress());
   if (!tj) return "cannot start the JPEG decoder";
+  int w = 0, h = 0, subsamp = 0, colorspace = 0;
+  if (tjDecompressHeader3(tj.get(), bytes, static_cast<unsigned long>(size), &w, &h, &subsamp, &colorspace) != 0)
+    return tjGetErrorStr2(tj.get());
+  if (colorspace == TJCS_CMYK || colorspace == TJCS_YCCK) return "CMYK/YCCK JPEG";
+  const int nc = colorspace == TJCS_GRAY ? 1 : 3;
+  if (reduce < 0 || reduce > 3 || w % (1 << reduce) != 0 || h % (1 << reduce) != 0) return "bad JPEG scale";
   out->width = w >> reduce;
   out->height = h >> reduce;
   out->channels = nc;

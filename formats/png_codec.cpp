@@ -18,6 +18,8 @@
 namespace lumitex {
 namespace {
 
+const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+
 struct SpngFree {
   void operator()(spng_ctx* c) const { spng_ctx_free(c); }
 };
@@ -42,9 +44,15 @@ struct CompressorFree {
 
 }  // namespace
 
-bool is_png(const uint8_t* b, size_t n) {
-  static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  return n >= 8 && std::memcmp(b, kSignature, 8) == 0;
+bool is_png(const uint8_t* b, size_t n) { return n >= 8 && std::memcmp(b, kSignature, 8) == 0; }
+
+bool png_size(const uint8_t* bytes, size_t size, int* width, int* height) {
+  std::unique_ptr<spng_ctx, SpngFree> ctx(spng_ctx_new(0));
+  spng_ihdr ihdr;
+  if (!ctx || spng_set_png_buffer(ctx.get(), bytes, size) != 0 || spng_get_ihdr(ctx.get(), &ihdr) != 0) return false;
+  *width = int(ihdr.width);
+  *height = int(ihdr.height);
+  return true;
 }
 
 std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out) {
@@ -109,7 +117,6 @@ StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint
   static const uint8_t kColourType[5] = {0, 0, 4, 2, 6};  // grey, grey+alpha, RGB, RGBA
   std::vector<uint8_t> out;
   out.reserve(zn + 128);
-  static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   out.insert(out.end(), kSignature, kSignature + 8);
   std::vector<uint8_t> ihdr;
   put32(ihdr, uint32_t(w));

@@ -11,6 +11,9 @@ namespace lumitex {
 
 bool is_png(const uint8_t* bytes, size_t size);
 
+// The image's size from its IHDR chunk; false if that does not parse.
+bool png_size(const uint8_t* bytes, size_t size, int* width, int* height);
+
 struct PngPixels {
   int width = 0, height = 0;
   int channels = 0;          // the file's: 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA (tRNS counts as alpha)
