@@ -44,8 +44,8 @@ const std::vector<Option>& options() {
        [](CliOptions& o, const std::string& v) { return integer("--atlas-size", v, 64, 16384, &o.settings.pack.atlas_size); }},
       {"--gutter", "N", "texels each chart keeps around it, filled from its own texels, 0..64 (default 2)",
        [](CliOptions& o, const std::string& v) { return integer("--gutter", v, 0, 64, &o.settings.pack.gutter); }},
-      {"--mip-levels", "K", "keep charts apart in a viewer's mip chain down to level K, or to where a chart is 4 texels wide, 0..6 (default 3; 0: the level-0 gutter only)",
-       [](CliOptions& o, const std::string& v) { return integer("--mip-levels", v, 0, 6, &o.settings.pack.mip_levels); }},
+      {"--mip-levels", "K", "keep charts apart in a viewer's mip chain at every level where a chart is at least 4 texels wide, down to level K at most, 0..14 (default 14: no limit; 0: the level-0 gutter only)",
+       [](CliOptions& o, const std::string& v) { return integer("--mip-levels", v, 0, kMipLevelsMax, &o.settings.pack.mip_levels); }},
       {"--texels-per-metre", "X", "lowest texel density of any chart (default 0: chosen per chart from the scene)",
        [](CliOptions& o, const std::string& v) { return number("--texels-per-metre", v, 0, 1e9, &o.settings.density.min_texels_per_metre); }},
       {"--density-scale", "F", "multiply every chart's automatic density by F (default 1; for speed/error trade-offs)",
@@ -68,6 +68,8 @@ const std::vector<Option>& options() {
        [](CliOptions& o, const std::string& v) { return number("--exposure", v, 1e-15, 1e15, &o.settings.tone.exposure); }},
       {"--display-max-nits", "X", "ward: the display's maximum luminance (default 100)",
        [](CliOptions& o, const std::string& v) { return number("--display-max-nits", v, 1e-3, 1e6, &o.settings.tone.display_max_nits); }},
+      {"--chart-colors", nullptr, "paint each chart one flat colour instead of its light, in the same layout: shows the charts and lets a viewer's seams be counted (tests/browser)",
+       [](CliOptions& o, const std::string&) { o.settings.chart_colors = true; return Status(); }},
       {"--false-color", "Q", "colour contours instead of tone mapping: luminance (nits) or illuminance (lux)",
        [](CliOptions& o, const std::string& v) {
          if (v == "luminance") o.settings.false_color = FalseColorQuantity::Luminance;
@@ -313,6 +315,7 @@ StatusOr<CliOptions> parse_command_line(int argc, const char* const* argv) {
     return Status::error("--image-format webp: VRML97 browsers read PNG and JPEG only; use --formats gltf for WebP");
   if (o.image_quality > 0 && o.image_format == "png") return Status::error("--image-quality applies to --image-format jpeg or webp (PNG is lossless)");
   if (o.png_level_given && o.image_format != "png") return Status::error("--png-level applies to --image-format png only");
+  if (o.settings.chart_colors && fc) return Status::error("--chart-colors and --false-color both choose the atlases' colours; give one");
   if (o.baseline && fc) return Status::error("--baseline vertex-color compares tone mapping; it takes no --false-color");
   if (o.settings.density.min_texels_per_metre > o.settings.density.max_texels_per_metre)
     return Status::error("--texels-per-metre is above --max-texels-per-metre");

@@ -296,15 +296,30 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
   }
 }
 
+glm::u8vec3 chart_color(const Chart& c) {
+  // splitmix64 of the rectangle's corner, which no other chart shares.
+  uint64_t h = (uint64_t(uint32_t(c.atlas)) << 42) ^ (uint64_t(uint32_t(c.x)) << 21) ^ uint64_t(uint32_t(c.y));
+  h += 0x9e3779b97f4a7c15ull;
+  h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ull;
+  h = (h ^ (h >> 27)) * 0x94d049bb133111ebull;
+  h ^= h >> 31;
+  // Each channel in 40..250 in steps of 30 (8 values, 512 colours), so a
+  // mix of two differs from either by at least 15 levels in some channel.
+  return glm::u8vec3(uint8_t(40 + 30 * (h & 7)), uint8_t(40 + 30 * ((h >> 3) & 7)), uint8_t(40 + 30 * ((h >> 6) & 7)));
+}
+
 uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const DisplayMapping& m, uint8_t* atlas,
                             int atlas_size) {
   uint64_t clipped = 0;
+  const glm::u8vec3 flat = m.chart_colors ? chart_color(c) : glm::u8vec3(0);
   for (int y = 0; y < tx.height; ++y)
     for (int x = 0; x < tx.width; ++x) {
       size_t i = size_t(y) * tx.width + x;
       if (tx.state[i] == kEmpty) continue;
       int ax = c.x + x, ay = c.y + y;
-      if (map_display_value(m, tx.value[i], ax, ay, atlas + (size_t(ay) * atlas_size + ax) * 3)) ++clipped;
+      uint8_t* rgb = atlas + (size_t(ay) * atlas_size + ax) * 3;
+      if (m.chart_colors) { rgb[0] = flat.r; rgb[1] = flat.g; rgb[2] = flat.b; continue; }
+      if (map_display_value(m, tx.value[i], ax, ay, rgb)) ++clipped;
     }
   // kEmpty is 0, so the texel states are the gutter fill's "baked" mask as they are.
   fill_gutter(atlas, atlas_size, c.x, c.y, tx.width, tx.height, tx.state);

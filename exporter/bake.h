@@ -35,6 +35,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
 // How baked values become 8-bit sRGB.
 struct DisplayMapping {
   bool false_color = false;
+  bool chart_colors = false;  // --chart-colors: each chart one flat colour (chart_color), no light
   ToneMapper tone;
   FalseColorTable table;
   SrgbEncoder encoder;
@@ -59,6 +60,11 @@ inline bool map_display_value(const DisplayMapping& m, const glm::vec3& value, i
 // `clipped` (optional) receives the number of clipped pixels.
 RgbImage map_display_image(const std::vector<glm::vec3>& values, int width, int height, const DisplayMapping& mapping,
                            uint64_t* clipped = nullptr);
+
+// The flat colour --chart-colors gives a chart: a hash of its place in the
+// atlases, bright and saturated enough that two charts' colours and their
+// mixes are told apart (tests/browser counts the mixed pixels a viewer shows).
+glm::u8vec3 chart_color(const Chart& chart);
 
 // Writes the chart's texels into the atlas (3 bytes per texel, row stride
 // atlas_size) at the chart's rectangle and fills its gutter; returns the number

@@ -105,8 +105,10 @@ int pack_into(std::vector<Chart>& charts, const std::vector<uint32_t>& order, in
 
 int chart_mip_level(const Chart& c, const PackSettings& st) {
   int k = 0;
-  const int side = std::min(c.width_px, c.height_px);
-  while (k < st.mip_levels && (side >> (k + 1)) >= kMipMinTexels) ++k;
+  const int side = std::min(c.width_px, c.height_px), longer = std::max(c.width_px, c.height_px);
+  while (k < st.mip_levels && (side >> (k + 1)) >= kMipMinTexels &&
+         round_up(longer + 2 * mip_gutter(k + 1, st.gutter), 2 << k) <= st.atlas_size)
+    ++k;
   return k;
 }
 
@@ -118,7 +120,7 @@ void set_chart_margins(Chart& c, const PackSettings& st) {
 
 int max_rect_overhead(const PackSettings& st) {
   int worst = 0;
-  for (int k = 0; k <= std::max(st.mip_levels, 0); ++k) worst = std::max(worst, 2 * mip_gutter(k, st.gutter) + (1 << k) - 1);
+  for (int k = 0; k <= std::clamp(st.mip_levels, 0, kMipLevelsAlwaysFit); ++k) worst = std::max(worst, 2 * mip_gutter(k, st.gutter) + (1 << k) - 1);
   return worst;
 }
 
@@ -169,6 +171,12 @@ PackResult pack_charts(std::vector<Chart>& charts, const PackSettings& st) {
     r.utilisation[a] /= area;
   }
   r.total_utilisation = total > 0 ? used / total : 0.0;
+  for (const Chart& c : charts) {
+    size_t k = 0;
+    while ((1 << (k + 1)) <= c.align) ++k;
+    if (r.charts_by_mip_level.size() <= k) r.charts_by_mip_level.resize(k + 1, 0);
+    ++r.charts_by_mip_level[k];
+  }
   return r;
 }
 

@@ -118,6 +118,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   DisplayMapping& mapping = out.mapping;
   mapping.tone = make_tone_mapper(settings.tone, out.stats);
   mapping.false_color = settings.false_color != FalseColorQuantity::None;
+  mapping.chart_colors = settings.chart_colors;
   if (mapping.false_color)
     mapping.table = settings.false_color_table.empty() ? default_false_color_table(out.stats, settings.false_color)
                                                        : settings.false_color_table;
@@ -181,6 +182,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   rep.atlas_sizes = pack.atlas_sizes;
   rep.atlas_utilisation = pack.utilisation;
   rep.utilisation = pack.total_utilisation;
+  rep.charts_by_mip_level = pack.charts_by_mip_level;
   clock.lap("packing");
 
   // 6. Bake, map, fill gutters and hand each atlas to the sink as soon as it is

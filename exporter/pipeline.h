@@ -30,6 +30,7 @@ struct ExportSettings {
   SimplifySettings simplify;    // stage 8: fewer triangles showing the same texels
   FalseColorQuantity false_color = FalseColorQuantity::None;
   FalseColorTable false_color_table;  // empty: the default logarithmic scale
+  bool chart_colors = false;  // --chart-colors: each chart one flat colour; the layout is the same as without
   int threads = 0;                    // 0: all cores
   size_t stats_samples = size_t(1) << 20;  // area-weighted samples for the scene statistics
   bool keep_coverage = false;  // hand the sink which texels triangles set (not the gutter fill): seam checks

@@ -29,6 +29,7 @@ struct Report {
   DensitySummary density, wanted_density;
   std::vector<int> atlas_sizes;
   std::vector<double> atlas_utilisation;
+  std::vector<size_t> charts_by_mip_level;  // [k]: charts kept apart from all others down to mip level k
   double utilisation = 0.0;
   uint64_t texels_owned = 0;      // texel centres inside a triangle
   uint64_t texels_edge = 0;       // touched texels whose centre is outside every triangle

@@ -48,7 +48,9 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
   for (size_t a = 0; a < r.atlas_sizes.size(); ++a)
     atl.push_back({{"file", a < files.atlases.size() ? files.atlases[a] : ""}, {"size", r.atlas_sizes[a]},
                    {"utilisation", r.atlas_utilisation[a]}});
-  j["atlases"] = {{"count", r.atlas_sizes.size()}, {"max_size", st.pack.atlas_size}, {"gutter_texels", st.pack.gutter}, {"mip_levels_kept_apart", st.pack.mip_levels},
+  j["atlases"] = {{"count", r.atlas_sizes.size()}, {"max_size", st.pack.atlas_size}, {"gutter_texels", st.pack.gutter}, {"mip_levels_limit", st.pack.mip_levels},
+                  {"mip_min_chart_texels", kMipMinTexels}, {"charts_by_mip_level", r.charts_by_mip_level},
+                  {"chart_colors", st.chart_colors},
                   {"utilisation", r.utilisation}, {"image_format", files.image_format},
                   {"png_compression_level", files.png_compression_level}, {"images", atl}};
   ordered_json outputs = ordered_json::object();

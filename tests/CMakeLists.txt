@@ -57,5 +57,9 @@ endif()
 # Browser clients (ctest -L browser): three.js and X_ITE in headless Chromium on
 # loopback. scripts/test.sh installs chromium and the npm packages; without
 # them the test fails saying so.
-add_test(NAME browser_spot_room COMMAND bash ${CMAKE_SOURCE_DIR}/tests/browser/browser_check.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(browser_spot_room PROPERTIES LABELS browser TIMEOUT 600)
+# Every example; spot_room also proves that the chart-mixing check can fail,
+# lit_panel is exported from an oddly named file (percent-encoded urls).
+add_test(NAME browser_spot_room COMMAND bash ${CMAKE_SOURCE_DIR}/tests/browser/browser_check.sh ${CMAKE_BINARY_DIR} spot_room --proof)
+add_test(NAME browser_curved_spot COMMAND bash ${CMAKE_SOURCE_DIR}/tests/browser/browser_check.sh ${CMAKE_BINARY_DIR} curved_spot)
+add_test(NAME browser_lit_panel COMMAND bash ${CMAKE_SOURCE_DIR}/tests/browser/browser_check.sh ${CMAKE_BINARY_DIR} lit_panel --odd-name)
+set_tests_properties(browser_spot_room browser_curved_spot browser_lit_panel PROPERTIES LABELS browser TIMEOUT 600)

@@ -48,7 +48,7 @@ TEST(Cli, UsageErrors) {
   expect_usage_error({"export", "in.gltf", "-o", "out", "--atlas-size", "100000"}, "--atlas-size");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--tonemap", "filmic"}, "--tonemap takes");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--gutter"}, "--gutter needs a value");
-  expect_usage_error({"export", "in.gltf", "-o", "out", "--mip-levels", "7"}, "--mip-levels");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--mip-levels", "15"}, "--mip-levels");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--atlas-size", "64", "--gutter", "30"}, "leave no room");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--quiet=yes"}, "takes no value");
   // Options that contradict each other.

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <set>
+#include <tuple>
 
 #include "exporter/density.h"
 #include "exporter/pipeline.h"
@@ -294,6 +296,51 @@ TEST(Examples, SameBytesForAnyThreadCount) {
     return std::vector<char>((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   };
   EXPECT_EQ(bytes(o1 + "/scene_atlas_00.png"), bytes(o2 + "/scene_atlas_00.png"));
+}
+
+TEST(Examples, ChartColorsPaintEachChartFlatInTheSameLayout) {
+  // --chart-colors (tests/browser counts a viewer's mixed charts with it) must
+  // keep the default's layout exactly and paint each chart's whole rectangle,
+  // gutter and alignment included, with its own colour, unused space black.
+  StatusOr<Scene> sc = read_gltf(test::source_path("examples/curved_spot/scene.gltf"));
+  ASSERT_TRUE(sc.ok());
+  ExportSettings colours;
+  colours.chart_colors = true;
+  InMemory d = bake(sc.value()), c = bake(sc.value(), colours);
+  ASSERT_EQ(d.baked.atlas_sizes, c.baked.atlas_sizes);
+  ASSERT_EQ(d.baked.charts.size(), c.baked.charts.size());
+  ASSERT_EQ(d.baked.primitives.size(), c.baked.primitives.size());
+  for (size_t i = 0; i < d.baked.primitives.size(); ++i) EXPECT_EQ(d.baked.primitives[i].uv, c.baked.primitives[i].uv);
+  std::vector<std::vector<int32_t>> owner(c.atlases.size());
+  for (size_t a = 0; a < owner.size(); ++a) owner[a].assign(size_t(c.baked.atlas_sizes[a]) * c.baked.atlas_sizes[a], -1);
+  std::set<std::tuple<int, int, int>> distinct;
+  for (size_t ci = 0; ci < c.baked.charts.size(); ++ci) {
+    const Chart& ch = c.baked.charts[ci];
+    const Chart& dh = d.baked.charts[ci];
+    ASSERT_EQ(std::make_tuple(ch.atlas, ch.x, ch.y, ch.rotated, ch.width_px, ch.height_px),
+              std::make_tuple(dh.atlas, dh.x, dh.y, dh.rotated, dh.width_px, dh.height_px));
+    const glm::u8vec3 col = chart_color(ch);
+    distinct.insert({col.r, col.g, col.b});
+    const int S = c.baked.atlas_sizes[ch.atlas];
+    size_t wrong = 0;
+    for (int y = ch.y; y < ch.y + chart_rect_height(ch); ++y)
+      for (int x = ch.x; x < ch.x + chart_rect_width(ch); ++x) {
+        owner[ch.atlas][size_t(y) * S + x] = int32_t(ci);
+        const uint8_t* p = &c.atlases[ch.atlas][(size_t(y) * S + x) * 3];
+        wrong += p[0] != col.r || p[1] != col.g || p[2] != col.b;
+      }
+    EXPECT_EQ(wrong, 0u) << "chart " << ci;
+  }
+  // Colours differ between most charts (512 of them), and unused space is black.
+  EXPECT_GT(distinct.size(), c.baked.charts.size() * 3 / 4);
+  size_t lit_unused = 0;
+  for (size_t a = 0; a < owner.size(); ++a)
+    for (size_t i = 0; i < owner[a].size(); ++i)
+      if (owner[a][i] < 0) lit_unused += c.atlases[a][i * 3] | c.atlases[a][i * 3 + 1] | c.atlases[a][i * 3 + 2];
+  EXPECT_EQ(lit_unused, 0u);
+  // The CLI refuses it with false colour, which also chooses the colours.
+  EXPECT_EQ(test::run_cli("export " + test::source_path("examples/lit_panel/scene.gltf") + " -o " +
+                          test::temp_dir("cc") + " --chart-colors --false-color luminance --quiet").exit_code, 2);
 }
 
 TEST(Examples, FalseColorOfIlluminanceShowsTheBands) {

@@ -114,34 +114,73 @@ TEST(Pack, LastAtlasShrinks) {
 }
 
 TEST(Pack, MipSafeRectanglesAreAlignedAndApart) {
-  // Charts of 1..200 texels a side kept apart down to mip level 3: each
-  // rectangle is aligned to 2^K in position and size, K being the lower of 3
-  // and the level where the chart's shorter side is kMipMinTexels wide, with a
-  // gutter of at least 2^(K-1) (test_seams checks what a viewer then reads).
-  for (unsigned seed = 1; seed <= 3; ++seed) {
-    auto charts = random_charts(300, 200, seed);
-    PackSettings st;
-    st.atlas_size = 1024;
-    st.gutter = 2;
-    st.mip_levels = 3;
-    PackResult r = pack_charts(charts, st);
-    check_layout(charts, r);
-    int levels[4] = {0, 0, 0, 0};
-    for (const Chart& c : charts) {
-      const int side = std::min(c.width_px, c.height_px);
-      int k = 0;
-      while (k < 3 && side / (2 << k) >= kMipMinTexels) ++k;
-      ++levels[k];
-      ASSERT_EQ(c.align, 1 << k) << c.width_px << " x " << c.height_px;
-      EXPECT_EQ(c.gutter, std::max(2, k > 0 ? 1 << (k - 1) : 0));
-      EXPECT_EQ(c.x % c.align, 0);
-      EXPECT_EQ(c.y % c.align, 0);
-      EXPECT_EQ(chart_rect_width(c) % c.align, 0);
-      EXPECT_EQ(chart_rect_height(c) % c.align, 0);
-      EXPECT_GE(chart_rect_width(c), (c.rotated ? c.height_px : c.width_px) + 2 * c.gutter);
+  // Charts of 1..1000 texels a side in 1024-texel atlases, at the default (no
+  // limit) and at --mip-levels 3: each rectangle is aligned to 2^K in position
+  // and size, K being the deepest level (up to the limit) where the chart's
+  // shorter side is still kMipMinTexels texels and its rectangle still fits the
+  // atlas, with a gutter of at least 2^(K-1) (test_seams checks what a viewer
+  // then reads).
+  for (int limit : {kMipLevelsMax, 3}) {
+    for (unsigned seed = 1; seed <= 3; ++seed) {
+      SCOPED_TRACE(testing::Message() << "limit " << limit << ", seed " << seed);
+      auto charts = random_charts(300, 200, seed);
+      auto big = random_charts(12, 1000, seed + 10);
+      charts.insert(charts.end(), big.begin(), big.end());
+      PackSettings st;
+      st.atlas_size = 1024;
+      st.gutter = 2;
+      st.mip_levels = limit;
+      PackResult r = pack_charts(charts, st);
+      check_layout(charts, r);
+      std::vector<size_t> levels(kMipLevelsMax + 1, 0);
+      for (const Chart& c : charts) {
+        const int side = std::min(c.width_px, c.height_px), longer = std::max(c.width_px, c.height_px);
+        auto rect = [&](int k) {
+          const int g = std::max(2, k > 0 ? 1 << (k - 1) : 0), a = 1 << k;
+          return (longer + 2 * g + a - 1) / a * a;
+        };
+        int k = 0;
+        while (k < limit && side / (2 << k) >= kMipMinTexels && rect(k + 1) <= st.atlas_size) ++k;
+        ++levels[k];
+        ASSERT_EQ(c.align, 1 << k) << c.width_px << " x " << c.height_px;
+        EXPECT_EQ(c.gutter, std::max(2, k > 0 ? 1 << (k - 1) : 0));
+        EXPECT_EQ(c.x % c.align, 0);
+        EXPECT_EQ(c.y % c.align, 0);
+        EXPECT_EQ(chart_rect_width(c) % c.align, 0);
+        EXPECT_EQ(chart_rect_height(c) % c.align, 0);
+        EXPECT_GE(chart_rect_width(c), (c.rotated ? c.height_px : c.width_px) + 2 * c.gutter);
+      }
+      for (int k = 0; k <= 3; ++k) EXPECT_GT(levels[k], 0u) << "no chart at level " << k;
+      if (limit > 3) {
+        // The big charts go deeper than 3, and one too big for its level-6
+        // rectangle stops where its rectangle still fits.
+        size_t deeper = 0;
+        for (int k = 4; k <= kMipLevelsMax; ++k) deeper += levels[k];
+        EXPECT_GT(deeper, 0u);
+      }
+      levels.resize(r.charts_by_mip_level.size() > levels.size() ? r.charts_by_mip_level.size() : levels.size(), 0);
+      std::vector<size_t> reported = r.charts_by_mip_level;
+      reported.resize(levels.size(), 0);
+      EXPECT_EQ(reported, levels);
+      // Every chart fits an atlas: the overhead choose_densities leaves covers
+      // levels 0-3, deeper levels are only taken where they fit.
+      EXPECT_EQ(max_rect_overhead(st), 2 * 4 + 7);
     }
-    for (int k = 0; k < 4; ++k) EXPECT_GT(levels[k], 0) << "no chart at level " << k;
-    // Every chart fits an atlas: the overhead choose_densities leaves is enough.
-    EXPECT_EQ(max_rect_overhead(st), 2 * 4 + 7);
   }
+}
+
+TEST(Pack, AChartTooBigForItsDeepestRectangleStopsWhereItFits) {
+  // 1000 x 1000 texels in a 1024 atlas: level 7 (7.8 texels wide) would need
+  // a 1152-texel rectangle; the deepest that fits is level 4 (1000 + 2 x 8,
+  // rounded to 16: 1024); level 5 would need 1056.
+  std::vector<Chart> charts(1);
+  charts[0].width_px = charts[0].height_px = 1000;
+  PackSettings st;
+  st.atlas_size = 1024;
+  PackResult r = pack_charts(charts, st);
+  check_layout(charts, r);
+  EXPECT_EQ(chart_mip_level(charts[0], st), 4);
+  EXPECT_EQ(charts[0].align, 16);
+  st.atlas_size = 2048;
+  EXPECT_EQ(chart_mip_level(charts[0], st), 7);  // 1000 / 128 = 7.8 >= 4; 1000 + 128 fits 2048
 }

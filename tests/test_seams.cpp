@@ -4,8 +4,7 @@
 // reaches one texel beyond the triangles, and those texels must hold the
 // triangle's own values, not a copy from the fill.
 // And at every level of the mip chain a viewer builds (box-filtered halvings)
-// down to the chart's own level K (pack.h: --mip-levels, or where the chart is
-// 4 texels wide), the same points' bilinear taps read level-k texels whose
+// where the chart is still kMipMinTexels (4) texels wide (pack.h), the same points' bilinear taps read level-k texels whose
 // 2^k x 2^k level-0 texels all lie in the chart's own rectangle: its own values
 // and its gutter fill, never another chart's or unused atlas space.
 #include <cstdlib>
@@ -27,7 +26,7 @@ struct Coverage {
   std::vector<std::vector<uint8_t>> baked;
 };
 
-constexpr int kLevels = 7;
+constexpr int kLevels = kMipLevelsMax + 1;
 
 struct SeamCount {
   size_t border_edges = 0, points = 0, bad = 0;

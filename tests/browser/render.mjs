@@ -6,7 +6,9 @@
 //   node tests/browser/render.mjs OUTDIR STEM SHOTDIR [--far METRES] [--only NAME,...]
 //
 // Files are served on 127.0.0.1 only: OUTDIR as /out/, the npm packages of
-// .npm-tools/ as /npm/. Writes SHOTDIR/{three,x_ite}_{near,far}.png and
+// .npm-tools/ as /npm/. Writes SHOTDIR/{three,x_ite}_{near,far}.png,
+// SHOTDIR/three_near_facing.png (how squarely each pixel's surface faces the
+// camera) and
 // SHOTDIR/console.json (every console error and page error, per page), and exits
 // 1 if a page did not finish or logged an error.
 import { createServer } from "node:http";
@@ -62,8 +64,15 @@ const server = createServer(async (req, res) => {
 await new Promise((ok) => server.listen(0, "127.0.0.1", ok));
 const base = `http://127.0.0.1:${server.address().port}`;
 
-// three.js: the glTF's first camera, moved `back` metres along its view.
-const threePage = (back) => `<!doctype html><html><head><style>body{margin:0}canvas{display:block}</style>
+// three.js: STEM.glb, or STEM.gltf (--gltf-separate) without one; the glTF's
+// first camera, moved `back` metres along its view. With
+// `facing`, every surface shows |cos| of the angle between its (flat) normal
+// and the view ray as grey, 255 facing the camera, 0 edge-on: where a viewer's
+// mip level goes to the coarsest at grazing angles (check_browser.py).
+const FACING = `new THREE.ShaderMaterial({ side: THREE.DoubleSide,
+  vertexShader: "varying vec3 p; void main() { vec4 v = modelViewMatrix * vec4(position, 1.0); p = v.xyz; gl_Position = projectionMatrix * v; }",
+  fragmentShader: "varying vec3 p; void main() { vec3 n = normalize(cross(dFdx(p), dFdy(p))); float f = abs(dot(n, normalize(-p))); gl_FragColor = vec4(vec3(f), 1.0); }" })`;
+const threePage = (back, facing = false) => `<!doctype html><html><head><style>body{margin:0}canvas{display:block}</style>
 <script type="importmap">{"imports":{"three":"/npm/three/build/three.module.js","three/addons/":"/npm/three/examples/jsm/"}}</script>
 </head><body><script type="module">
 import * as THREE from "three";
@@ -79,9 +88,10 @@ const draco = new DRACOLoader();
 draco.setDecoderPath("/npm/three/examples/jsm/libs/draco/");
 const loader = new GLTFLoader();
 loader.setDRACOLoader(draco);
-loader.load("/out/${encodeURIComponent(stem)}.glb", (gltf) => {
+loader.load("/out/${encodeURIComponent(stem)}.${existsSync(join(outDir, stem + ".glb")) ? "glb" : "gltf"}", (gltf) => {
   const scene = gltf.scene;
   scene.updateMatrixWorld(true);
+  if (${facing}) { const m = ${FACING}; scene.traverse((o) => { if (o.isMesh) o.material = m; }); }
 
   let camera = gltf.cameras[0];
   if (!camera) throw new Error("the glb has no camera");
@@ -160,7 +170,7 @@ const browser = await puppeteer.launch({
 await mkdir(shotDir, { recursive: true });
 const log = {};
 let failed = false;
-const jobs = [["three_near", threePage(0)], ["three_far", threePage(far)]];
+const jobs = [["three_near", threePage(0)], ["three_far", threePage(far)], ["three_near_facing", threePage(0, true)]];
 if (existsSync(join(outDir, stem + ".wrl"))) jobs.push(["x_ite_near", await xitePage(0)], ["x_ite_far", await xitePage(far)]);
 const only = args.includes("--only") ? args[args.indexOf("--only") + 1].split(",") : null;
 if (only) jobs.splice(0, jobs.length, ...jobs.filter(([name]) => only.includes(name)));
