@@ -19,6 +19,11 @@ public:
 
   // Appends bytes (4-byte aligned) as a buffer view; target 0 leaves it unset.
   int add_view(const void* data, size_t bytes, int target = 0);
+  // A buffer view whose bytes are the file's, `bytes` long, copied into the .glb
+  // by write_glb (in the kernel where it can: copy_file_range) after every
+  // in-memory view; never held in memory. For the atlases, hundreds of MB at the
+  // paper's scale. .glb only.
+  int add_file_view(const std::string& file, size_t bytes);
   // A float accessor (VEC2/VEC3/VEC4) over its own view, with min/max for POSITION.
   int add_floats(const std::vector<float>& values, int components, bool min_max, int target = 34962);
   int add_indices(const std::vector<uint32_t>& indices);
@@ -30,12 +35,16 @@ public:
   // .glb: JSON and BIN chunks; or .gltf with `bin_name` beside it.
   Status write_glb(const std::string& path) const;
   Status write_gltf(const std::string& path, const std::string& bin_path, const std::string& bin_name) const;
-  size_t buffer_bytes() const { return bin_.size(); }
-  void reserve(size_t bytes) { bin_.reserve(bytes); }
 
 private:
+  struct FileView {
+    int view;
+    std::string file;
+    size_t bytes;
+  };
   nlohmann::ordered_json j_;
   std::vector<uint8_t> bin_;
+  std::vector<FileView> files_;
 };
 
 }  // namespace lumitex

@@ -16,20 +16,6 @@ namespace lumitex {
 
 using nlohmann::ordered_json;
 
-namespace {
-
-StatusOr<std::vector<uint8_t>> file_bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary | std::ios::ate);
-  if (!f) return Status::error(path + ": cannot be read back");
-  std::vector<uint8_t> bytes(size_t(f.tellg()));
-  f.seekg(0);
-  if (!f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
-    return Status::error(path + ": cannot be read back");
-  return bytes;
-}
-
-}  // namespace
-
 void append_cameras(const Scene& scene, const OutputFrame& frame, GltfBuilder& g, nlohmann::ordered_json& roots) {
   for (const Camera& c : scene.cameras) {
     ordered_json cam = {{"name", c.name}};
@@ -91,20 +77,16 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   g.use_extension("KHR_materials_unlit", false);
   int sampler = g.add("samplers", {{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}});
   bool webp = false;
-  if (!opt.separate) {  // the atlases are most of the buffer: one allocation for them
-    size_t total = 0;
-    std::error_code ec;
-    for (const AtlasFile& f : atlases) total += std::filesystem::file_size(f.path, ec) + 4;
-    g.reserve(total + (size_t(64) << 20));
-  }
   for (size_t a = 0; a < atlases.size(); ++a) {
     ordered_json image;
     if (opt.separate) {
       image["uri"] = uri_encode(atlases[a].name);
     } else {
-      StatusOr<std::vector<uint8_t>> bytes = file_bytes(atlases[a].path);
-      if (!bytes.ok()) return bytes.status();
-      image["bufferView"] = g.add_view(bytes.value().data(), bytes.value().size());
+      // The atlas files are copied into the .glb as it is written, not read here.
+      std::error_code ec;
+      const uintmax_t bytes = std::filesystem::file_size(atlases[a].path, ec);
+      if (ec) return Status::error(atlases[a].path + ": cannot be read back: " + ec.message());
+      image["bufferView"] = g.add_file_view(atlases[a].path, size_t(bytes));
       image["mimeType"] = atlases[a].mime;
     }
     image["name"] = atlases[a].name;
