@@ -12,32 +12,33 @@ size_t Scene::triangle_count() const {
   return n;
 }
 
+TextureLevel halve_level(const TextureLevel& src) {
+  TextureLevel dst;
+  dst.width = std::max(1, src.width / 2);
+  dst.height = std::max(1, src.height / 2);
+  dst.texels.resize(size_t(dst.width) * dst.height);
+  // Box filter over the 2x2 (or 2x1 / 1x2, odd edges folded in) source block.
+  for (int y = 0; y < dst.height; ++y)
+    for (int x = 0; x < dst.width; ++x) {
+      glm::vec4 sum(0.0f);
+      int n = 0;
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) {
+          int sx = std::min(src.width - 1, 2 * x + dx), sy = std::min(src.height - 1, 2 * y + dy);
+          sum += src.texels[size_t(sy) * src.width + sx];
+          ++n;
+        }
+      dst.texels[size_t(y) * dst.width + x] = sum / float(n);
+    }
+  return dst;
+}
+
 void build_mips(Texture& t) {
   t.levels.resize(1);
   t.first_level = 0;
   t.source_width = t.levels[0].width;
   t.source_height = t.levels[0].height;
-  while (t.levels.back().width > 1 || t.levels.back().height > 1) {
-    const TextureLevel& src = t.levels.back();
-    TextureLevel dst;
-    dst.width = std::max(1, src.width / 2);
-    dst.height = std::max(1, src.height / 2);
-    dst.texels.resize(size_t(dst.width) * dst.height);
-    // Box filter over the 2x2 (or 2x1 / 1x2, odd edges folded in) source block.
-    for (int y = 0; y < dst.height; ++y)
-      for (int x = 0; x < dst.width; ++x) {
-        glm::vec4 sum(0.0f);
-        int n = 0;
-        for (int dy = 0; dy < 2; ++dy)
-          for (int dx = 0; dx < 2; ++dx) {
-            int sx = std::min(src.width - 1, 2 * x + dx), sy = std::min(src.height - 1, 2 * y + dy);
-            sum += src.texels[size_t(sy) * src.width + sx];
-            ++n;
-          }
-        dst.texels[size_t(y) * dst.width + x] = sum / float(n);
-      }
-    t.levels.push_back(std::move(dst));
-  }
+  while (t.levels.back().width > 1 || t.levels.back().height > 1) t.levels.push_back(halve_level(t.levels.back()));
 }
 
 void drop_finer_levels(Texture& t, int level) {

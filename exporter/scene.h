@@ -37,6 +37,11 @@ struct Texture {
 // Builds the box-filtered mip chain from levels[0] (the source image) and sets
 // the source size.
 void build_mips(Texture& texture);
+// One step of that chain: each texel the mean of a 2 x 2 block (odd edges folded
+// in). Rows of an even-sized level halve independently of the others, so a
+// band of 2^k rows halved k times gives that row of level k, the same floats
+// (decode_image builds a PNG's first kept level that way).
+TextureLevel halve_level(const TextureLevel& level);
 
 // Frees the levels finer than source level `level` (at most the coarsest).
 void drop_finer_levels(Texture& texture, int level);

@@ -352,18 +352,19 @@ struct Reader {
     tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
       Texture& tex = scene.textures[i];
       const std::vector<uint8_t>& bytes = model.images[pending[i].image].image;
-      // A JPEG is decoded at the first level the charts can reach (down to 1/8
-      // of its size) by the decoder's own scaling.
+      // Decoded at the first level the charts can reach where that needs no
+      // full-size level: a JPEG down to 1/8 of its size by the decoder's own
+      // scaling, a PNG as that mip level built from bands of rows.
       int w = 0, h = 0, reach = 0;
       if (opt.max_texels_per_metre > 0 && encoded_image_size(bytes, &w, &h))
         reach = first_reachable_level(w, h, uv[i], opt.max_texels_per_metre);
-      StatusOr<TextureLevel> lv = decode_image(tex.name, bytes, pending[i].srgb, max_memory, std::min(reach, 3));
+      StatusOr<TextureLevel> lv = decode_image(tex.name, bytes, pending[i].srgb, max_memory, reach);
       if (!lv.ok()) {
         errors[i] = Status::error(path + ": " + lv.status().message());
         return;
       }
-      int reduced = 0;  // decode_image returns a JPEG at w / 2^reduced
-      while (reduced < 3 && (w >> reduced) > lv.value().width) ++reduced;
+      int reduced = 0;  // decode_image returns the image at w / 2^reduced
+      while (reduced < reach && (w >> reduced) > lv.value().width) ++reduced;
       tex.levels.push_back(lv.take());
       build_mips(tex);
       if (reduced > 0) {  // levels[0] is the source's level `reduced`

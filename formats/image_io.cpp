@@ -122,19 +122,35 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
     std::string err = decode_png(bytes.data(), bytes.size(), check, &px);
     if (too_large) return Status::error(err);
     if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as png: " + err);
-    finish(px.width, px.height);
-    if (px.sixteen_bit) {
-      for (size_t i = 0; i < lv.texels.size(); ++i) {
-        glm::vec4& v = lv.texels[i];
-        for (int c = 0; c < 4; ++c) v[c] = float(px.rgba16[4 * i + c]) * (1.0f / 65535.0f);
-        if (srgb)
-          for (int c = 0; c < 3; ++c) v[c] = SrgbEncoder::linear_from_srgb(v[c]);
-      }
-    } else {
-      for (size_t i = 0; i < lv.texels.size(); ++i) {
+    auto texel = [&](size_t i) {
+      if (!px.sixteen_bit) {
         const uint8_t* p = &px.rgba8[4 * i];
-        lv.texels[i] = glm::vec4(colour[p[0]], colour[p[1]], colour[p[2]], alpha[p[3]]);
+        return glm::vec4(colour[p[0]], colour[p[1]], colour[p[2]], alpha[p[3]]);
       }
+      glm::vec4 v;
+      for (int c = 0; c < 4; ++c) v[c] = float(px.rgba16[4 * i + c]) * (1.0f / 65535.0f);
+      if (srgb)
+        for (int c = 0; c < 3; ++c) v[c] = SrgbEncoder::linear_from_srgb(v[c]);
+      return v;
+    };
+    const int r = reduce > 0 && reduce < 16 && px.width % (1 << reduce) == 0 && px.height % (1 << reduce) == 0 ? reduce : 0;
+    if (r == 0) {
+      finish(px.width, px.height);
+      for (size_t i = 0; i < lv.texels.size(); ++i) lv.texels[i] = texel(i);
+      return lv;
+    }
+    // Level r straight from bands of 2^r rows: never the full-size floats.
+    finish(px.width >> r, px.height >> r);
+    TextureLevel band;
+    band.width = px.width;
+    band.height = 1 << r;
+    band.texels.resize(size_t(band.width) * band.height);
+    for (int y = 0; y < lv.height; ++y) {
+      const size_t first = size_t(y) * band.texels.size();
+      for (size_t i = 0; i < band.texels.size(); ++i) band.texels[i] = texel(first + i);
+      TextureLevel row = halve_level(band);
+      for (int k = 1; k < r; ++k) row = halve_level(row);
+      std::copy(row.texels.begin(), row.texels.end(), lv.texels.begin() + size_t(y) * lv.width);
     }
     return lv;
   }
@@ -144,7 +160,8 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
     std::string err = jpeg_header(bytes.data(), bytes.size(), &w, &h, &nc, &supported);
     if (!err.empty()) return Status::error("image '" + name + "' cannot be decoded as jpeg: " + err);
     if (supported) {
-      const int r = reduce > 0 && reduce <= 3 && w % (1 << reduce) == 0 && h % (1 << reduce) == 0 ? reduce : 0;
+      const int j = std::min(reduce, 3);
+      const int r = j > 0 && w % (1 << j) == 0 && h % (1 << j) == 0 ? j : 0;
       std::string refused = check(w >> r, h >> r, nc);
       if (!refused.empty()) return Status::error(refused);
       JpegPixels px;

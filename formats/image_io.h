@@ -18,9 +18,12 @@ namespace lumitex {
 // srgb: decode the colour channels through the sRGB curve (alpha stays linear).
 // Refuses, before decoding, an image whose float texels and mip chain would need
 // more than `max_bytes`.
-// reduce (0..3): a JPEG whose size 2^reduce divides is decoded at 1 / 2^reduce
-// of it (by the decoder's DCT scaling); other images come whole. The caller
-// tells which from the level's size.
+// reduce: an image is decoded at 1 / 2^reduce of its size where that can be done
+// without its full-size level: a JPEG whose size 2^r divides, r = min(reduce,
+// 3), by the decoder's DCT scaling; a PNG whose size 2^reduce divides, as its
+// box-filtered mip level `reduce` (halve_level on bands of rows: the floats of
+// the whole chain's level). Other images come whole. The caller tells which
+// from the level's size.
 StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<uint8_t>& bytes, bool srgb,
                                     uint64_t max_bytes = uint64_t(8) << 30, int reduce = 0);
 

@@ -269,10 +269,60 @@ TEST(Jpeg, DecodedAsOpenImageIoDecodesItAndAtReducedSizes) {
     // differently from a 2 x 2 box.
     EXPECT_LT(diff / (3.0 * part.value().texels.size()), 4.0 / 255) << "level " << r;
   }
-  // A size 2^r does not divide comes whole.
-  StatusOr<TextureLevel> odd = decode_image("t.jpg", bytes, false, uint64_t(1) << 30, 7);
-  ASSERT_TRUE(odd.ok());
-  EXPECT_EQ(odd.value().width, w);
+  // Deeper than 1/8 the decoder cannot go: 1/8 it is.
+  StatusOr<TextureLevel> deep = decode_image("t.jpg", bytes, false, uint64_t(1) << 30, 7);
+  ASSERT_TRUE(deep.ok());
+  EXPECT_EQ(deep.value().width, w >> 3);
+}
+
+TEST(Png, DecodedAtAReducedSizeIsTheMipLevelOfTheWhole) {
+  // decode_image builds a PNG's level r from bands of 2^r rows: the same floats
+  // as the whole image's mip chain (so dropping levels changes no texel), for
+  // 8- and 16-bit, colour and data; a size 2^r does not divide comes whole.
+  const int w = 96, h = 64;
+  for (bool sixteen : {false, true})
+    for (bool srgb : {true, false}) {
+      SCOPED_TRACE(testing::Message() << (sixteen ? "16-bit" : "8-bit") << (srgb ? ", sRGB" : ", linear"));
+      std::vector<uint8_t> bytes;
+      if (!sixteen) {
+        std::vector<uint8_t> px(size_t(w) * h * 4);
+        for (size_t i = 0; i < px.size(); ++i) px[i] = uint8_t((i * 2654435761u) >> 13);
+        StatusOr<std::vector<uint8_t>> png = encode_png(w, h, 4, px.data());
+        ASSERT_TRUE(png.ok());
+        bytes = png.take();
+      } else {
+        // A 16-bit PNG through OpenImageIO (lumitex writes 8-bit only).
+        std::vector<uint16_t> px(size_t(w) * h * 4);
+        for (size_t i = 0; i < px.size(); ++i) px[i] = uint16_t((i * 2654435761u) >> 9);
+        std::string file = test::temp_dir("png16") + "/t.png";
+        auto out = OIIO::ImageOutput::create(file);
+        ASSERT_TRUE(out);
+        OIIO::ImageSpec spec(w, h, 4, OIIO::TypeDesc::UINT16);
+        ASSERT_TRUE(out->open(file, spec));
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, px.data()));
+        out->close();
+        std::ifstream f(file, std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+      }
+      StatusOr<TextureLevel> full = decode_image("t.png", bytes, srgb);
+      ASSERT_TRUE(full.ok()) << full.status().message();
+      Texture whole;
+      whole.levels.push_back(full.value());
+      build_mips(whole);
+      for (int r = 1; r <= 5; ++r) {
+        StatusOr<TextureLevel> part = decode_image("t.png", bytes, srgb, uint64_t(1) << 30, r);
+        ASSERT_TRUE(part.ok());
+        ASSERT_EQ(part.value().width, w >> r);
+        ASSERT_EQ(part.value().height, h >> r);
+        size_t differ = 0;
+        for (size_t i = 0; i < part.value().texels.size(); ++i)
+          differ += part.value().texels[i] != whole.levels[r].texels[i];
+        EXPECT_EQ(differ, 0u) << "level " << r;
+      }
+      StatusOr<TextureLevel> odd = decode_image("t.png", bytes, srgb, uint64_t(1) << 30, 6);  // 96 % 64 != 0
+      ASSERT_TRUE(odd.ok());
+      EXPECT_EQ(odd.value().width, w);
+    }
 }
 
 TEST(Jpeg, AJpegTexturedExportLoadsNoOpenImageIo) {
