@@ -9,50 +9,48 @@ void fill_gutter(uint8_t* rgb, int stride, int x0, int y0, int w, int h, const s
   // Two-pass nearest-seed propagation (a chamfer distance transform that carries
   // the seed's position): forward then backward raster scans. Deterministic,
   // O(w*h); seeds are kept as coordinates so no step divides.
-  struct Seed { int32_t x, y; };
-  const Seed none{std::numeric_limits<int32_t>::min(), 0};
+  // Each texel keeps its seed and that seed's squared distance, so an offer
+  // computes one distance, not two.
+  struct Seed { int32_t x, y, d2; };  // d2 < 2^31: rectangles are at most an atlas (16384) wide
+  const Seed none{std::numeric_limits<int32_t>::min(), 0, std::numeric_limits<int32_t>::max()};
   std::vector<Seed> seed(size_t(w) * h, none);
   size_t unfilled = 0;
   for (int yy = 0; yy < h; ++yy)
     for (int xx = 0; xx < w; ++xx) {
       size_t i = size_t(yy) * w + xx;
-      if (filled[i]) seed[i] = {xx, yy};
+      if (filled[i]) seed[i] = {xx, yy, 0};
       else ++unfilled;
     }
   if (unfilled == 0 || unfilled == seed.size()) return;  // nothing to fill, or nothing to fill from
-  auto d2 = [](const Seed& s, int xx, int yy) {
-    int64_t dx = xx - s.x, dy = yy - s.y;
-    return dx * dx + dy * dy;
-  };
-  // Offer seed `s` to texel (xx, yy) at index i: nearer wins, ties to the earlier seed.
-  auto relax = [&](size_t i, int xx, int yy, const Seed& s) {
+  // Offer the seed of texel j to texel (xx, yy) at index i: nearer wins, ties to the earlier seed.
+  auto relax = [&](size_t i, int xx, int yy, size_t j) {
+    const Seed& s = seed[j];
     if (s.x == none.x) return;
     Seed& cur = seed[i];
-    if (cur.x == none.x) { cur = s; return; }
-    int64_t a = d2(s, xx, yy), b = d2(cur, xx, yy);
-    if (a < b || (a == b && (s.y < cur.y || (s.y == cur.y && s.x < cur.x)))) cur = s;
+    const int32_t dx = xx - s.x, dy = yy - s.y, a = dx * dx + dy * dy;
+    if (a < cur.d2 || (a == cur.d2 && (s.y < cur.y || (s.y == cur.y && s.x < cur.x)))) cur = {s.x, s.y, a};
   };
   for (int pass = 0; pass < 2; ++pass) {
     for (int yy = 0; yy < h; ++yy)
       for (int xx = 0; xx < w; ++xx) {
         size_t i = size_t(yy) * w + xx;
         if (filled[i]) continue;
-        if (xx > 0) relax(i, xx, yy, seed[i - 1]);
+        if (xx > 0) relax(i, xx, yy, i - 1);
         if (yy > 0) {
-          relax(i, xx, yy, seed[i - w]);
-          if (xx > 0) relax(i, xx, yy, seed[i - w - 1]);
-          if (xx + 1 < w) relax(i, xx, yy, seed[i - w + 1]);
+          relax(i, xx, yy, i - w);
+          if (xx > 0) relax(i, xx, yy, i - w - 1);
+          if (xx + 1 < w) relax(i, xx, yy, i - w + 1);
         }
       }
     for (int yy = h - 1; yy >= 0; --yy)
       for (int xx = w - 1; xx >= 0; --xx) {
         size_t i = size_t(yy) * w + xx;
         if (filled[i]) continue;
-        if (xx + 1 < w) relax(i, xx, yy, seed[i + 1]);
+        if (xx + 1 < w) relax(i, xx, yy, i + 1);
         if (yy + 1 < h) {
-          relax(i, xx, yy, seed[i + w]);
-          if (xx + 1 < w) relax(i, xx, yy, seed[i + w + 1]);
-          if (xx > 0) relax(i, xx, yy, seed[i + w - 1]);
+          relax(i, xx, yy, i + w);
+          if (xx + 1 < w) relax(i, xx, yy, i + w + 1);
+          if (xx > 0) relax(i, xx, yy, i + w - 1);
         }
       }
   }
