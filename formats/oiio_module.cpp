@@ -68,4 +68,13 @@ const OiioModule kModule = {kOiioModuleAbi, read, write};
 }  // namespace
 }  // namespace lumitex
 
-extern "C" __attribute__((visibility("default"))) const lumitex::OiioModule* lumitex_oiio_module() { return &lumitex::kModule; }
+// Called once, when image_io.cpp loads the module. OpenImageIO runs single-
+// threaded: lumitex calls it from its own workers (textures are decoded in
+// parallel), so its pool would only add threads, and LeakSanitizer's scan at
+// exit crashed on those threads' dynamic TLS (GCC 12, glibc 2.36: `Tracer
+// caught signal 11`, exit 1 instead of the process's own code in the ASan pass).
+extern "C" __attribute__((visibility("default"))) const lumitex::OiioModule* lumitex_oiio_module() {
+  static const bool single = OIIO::attribute("threads", 1);
+  (void)single;
+  return &lumitex::kModule;
+}
