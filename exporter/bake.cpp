@@ -310,16 +310,22 @@ glm::u8vec3 chart_color(const Chart& c) {
 
 uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const DisplayMapping& m, uint8_t* atlas,
                             int atlas_size) {
+  if (m.chart_colors) {  // the whole rectangle one colour: no gutter to fill
+    const glm::u8vec3 flat = chart_color(c);
+    for (int y = 0; y < tx.height; ++y)
+      for (int x = 0; x < tx.width; ++x) {
+        uint8_t* rgb = atlas + (size_t(c.y + y) * atlas_size + size_t(c.x + x)) * 3;
+        rgb[0] = flat.r; rgb[1] = flat.g; rgb[2] = flat.b;
+      }
+    return 0;
+  }
   uint64_t clipped = 0;
-  const glm::u8vec3 flat = m.chart_colors ? chart_color(c) : glm::u8vec3(0);
   for (int y = 0; y < tx.height; ++y)
     for (int x = 0; x < tx.width; ++x) {
       size_t i = size_t(y) * tx.width + x;
       if (tx.state[i] == kEmpty) continue;
       int ax = c.x + x, ay = c.y + y;
-      uint8_t* rgb = atlas + (size_t(ay) * atlas_size + ax) * 3;
-      if (m.chart_colors) { rgb[0] = flat.r; rgb[1] = flat.g; rgb[2] = flat.b; continue; }
-      if (map_display_value(m, tx.value[i], ax, ay, rgb)) ++clipped;
+      if (map_display_value(m, tx.value[i], ax, ay, atlas + (size_t(ay) * atlas_size + ax) * 3)) ++clipped;
     }
   // kEmpty is 0, so the texel states are the gutter fill's "baked" mask as they are.
   fill_gutter(atlas, atlas_size, c.x, c.y, tx.width, tx.height, tx.state);

@@ -122,7 +122,8 @@ public:
       if (buf.empty()) buf.resize(size_t(1) << 20);
       ssize_t r = ::read(in, buf.data(), std::min(left, buf.size()));
       if (r < 0 && errno == EINTR) continue;
-      if (r <= 0) break;
+      if (r < 0) { fail(file + ": cannot be read back"); break; }
+      if (r == 0) break;
       write(buf.data(), size_t(r));
       left -= size_t(r);
     }

@@ -52,6 +52,19 @@ std::vector<uint8_t> test_pixels(int w, int h, int nc, unsigned seed) {
   return px;
 }
 
+// A 16-bit PNG written by OpenImageIO (libpng), in memory: lumitex writes 8-bit only.
+std::vector<uint8_t> png16_by_oiio(int w, int h, int nc, const std::vector<uint16_t>& px) {
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput vec(bytes);
+  auto out = OIIO::ImageOutput::create("png");
+  EXPECT_TRUE(out && out->set_ioproxy(&vec));
+  if (!out) return {};
+  EXPECT_TRUE(out->open("m.png", OIIO::ImageSpec(w, h, nc, OIIO::TypeDesc::UINT16)));
+  EXPECT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, px.data()));
+  EXPECT_TRUE(out->close());
+  return std::vector<uint8_t>(bytes.begin(), bytes.end());
+}
+
 void put32(std::vector<uint8_t>& o, uint32_t v) {
   for (int s = 24; s >= 0; s -= 8) o.push_back(uint8_t(v >> s));
 }
@@ -143,16 +156,9 @@ TEST(Png, FilesLumitexDidNotWriteDecodeAsOpenImageIoDecodesThem) {
   const int w = 9, h = 3;
   std::vector<uint16_t> px16(w * h * 3);
   for (size_t i = 0; i < px16.size(); ++i) px16[i] = uint16_t(i * 2411 + 17);
-  std::vector<unsigned char> bytes;
-  {
-    OIIO::Filesystem::IOVecOutput vec(bytes);
-    auto out = OIIO::ImageOutput::create("png");
-    ASSERT_TRUE(out && out->set_ioproxy(&vec));
-    ASSERT_TRUE(out->open("m.png", OIIO::ImageSpec(w, h, 3, OIIO::TypeDesc::UINT16)));
-    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, px16.data()));
-    ASSERT_TRUE(out->close());
-  }
-  StatusOr<TextureLevel> lv = decode_image("16bit.png", std::vector<uint8_t>(bytes.begin(), bytes.end()), false);
+  std::vector<uint8_t> bytes = png16_by_oiio(w, h, 3, px16);
+  ASSERT_FALSE(bytes.empty());
+  StatusOr<TextureLevel> lv = decode_image("16bit.png", bytes, false);
   ASSERT_TRUE(lv.ok()) << lv.status().message();
   ASSERT_EQ(lv.value().width, w);
   ASSERT_EQ(lv.value().height, h);
@@ -285,24 +291,14 @@ TEST(Png, DecodedAtAReducedSizeIsTheMipLevelOfTheWhole) {
       SCOPED_TRACE(testing::Message() << (sixteen ? "16-bit" : "8-bit") << (srgb ? ", sRGB" : ", linear"));
       std::vector<uint8_t> bytes;
       if (!sixteen) {
-        std::vector<uint8_t> px(size_t(w) * h * 4);
-        for (size_t i = 0; i < px.size(); ++i) px[i] = uint8_t((i * 2654435761u) >> 13);
-        StatusOr<std::vector<uint8_t>> png = encode_png(w, h, 4, px.data());
+        StatusOr<std::vector<uint8_t>> png = encode_png(w, h, 4, test_pixels(w, h, 4, 7).data());
         ASSERT_TRUE(png.ok());
         bytes = png.take();
       } else {
-        // A 16-bit PNG through OpenImageIO (lumitex writes 8-bit only).
         std::vector<uint16_t> px(size_t(w) * h * 4);
         for (size_t i = 0; i < px.size(); ++i) px[i] = uint16_t((i * 2654435761u) >> 9);
-        std::string file = test::temp_dir("png16") + "/t.png";
-        auto out = OIIO::ImageOutput::create(file);
-        ASSERT_TRUE(out);
-        OIIO::ImageSpec spec(w, h, 4, OIIO::TypeDesc::UINT16);
-        ASSERT_TRUE(out->open(file, spec));
-        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, px.data()));
-        out->close();
-        std::ifstream f(file, std::ios::binary);
-        bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+        bytes = png16_by_oiio(w, h, 4, px);
+        ASSERT_FALSE(bytes.empty());
       }
       StatusOr<TextureLevel> full = decode_image("t.png", bytes, srgb);
       ASSERT_TRUE(full.ok()) << full.status().message();

@@ -54,6 +54,9 @@ v3d_out="$work/out"
 if [ "$stem" != scene ]; then
   v3d_out="$work/plain"
   "$build/lumitex" export "$repo/examples/$example/scene.gltf" -o "$v3d_out" --quiet
+  for a in "$v3d_out"/scene_atlas_*.png; do
+    cmp "$a" "$work/out/$stem${a##*/scene}" || { echo "FAIL: the atlases depend on the file name"; exit 1; }
+  done
 fi
 (cd "$v3d_out" && timeout 120 xvfb-run -a -s '-screen 0 1024x768x24' view3dscene scene.wrl --geometry 640x480 \
   --screenshot 0 "$work/view3dscene.png" > "$work/view3dscene.log" 2>&1) || { cat "$work/view3dscene.log"; exit 1; }

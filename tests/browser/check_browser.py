@@ -74,11 +74,6 @@ def mixed_mask(img, palette, tol=8.0):
     return ((nearest > tol) & scene).reshape(img.shape[:2]), scene.reshape(img.shape[:2])
 
 
-def mixed_pixels(img, palette):
-    mixed, scene = mixed_mask(img, palette)
-    return int(mixed.sum()), int(scene.sum())
-
-
 def main(argv):
     if len(argv) < 4:
         sys.stderr.write(__doc__)
@@ -137,7 +132,7 @@ def main(argv):
         if not fig["mixed_facing_three_near_mip_levels_0"]:
             failures.append("three_near: --mip-levels 0 mixes no pixel facing the camera (the check cannot tell)")
         for view in FAR_VIEWS:
-            n, _ = mixed_pixels(load("%s/%s.png" % (proof[1], view)), palette0)
+            n = int(mixed_mask(load("%s/%s.png" % (proof[1], view)), palette0)[0].sum())
             fig["mixed_%s_mip_levels_0" % view] = n
             if n < 3 * fig["mixed_" + view]:
                 failures.append("%s: --mip-levels 0 mixes %d pixels, not 3 times the default's %d (the check cannot tell)"
