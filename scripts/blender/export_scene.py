@@ -2,14 +2,15 @@
 Cycles-baked illuminance in lux.
 
     blender -b SCENE.blend -P scripts/blender/export_scene.py -- OUT.gltf \
-        [--samples N] [--max-edge METRES] [--min-edge METRES] [--tolerance LEVELS]
-        [--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N] [--seed N]
+        [--samples N] [--max-edge METRES] [--min-edge METRES] [--detail-edge METRES]
+        [--tolerance LEVELS] [--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N] [--seed N]
 
 For every renderable mesh (modifiers applied): back sides are baked only where a
 light, an emitter or the camera can reach them (backs_to_bake); Cycles bakes
 diffuse DIRECT + INDIRECT light at probes and refines the mesh only where the
 light changes beyond --tolerance display levels and beyond the measured noise
-(imap.py, from a mesh with no edge longer than --max-edge down to --min-edge);
+(imap.py, from a mesh with no edge longer than --max-edge down to --detail-edge,
+and down to --min-edge where the light changes sharply);
 the values and their standard errors are filtered within the noise, converted to
 lux and stored as the corner attributes ILLUMINANCE_FRONT / ILLUMINANCE_BACK (+
 _SIGMA), which Blender's glTF exporter writes as _ILLUMINANCE_FRONT / ... .
@@ -37,19 +38,20 @@ import lumitex_blender as lb  # noqa: E402
 BAKE_TILE_SIZE = 256   # pixels; measured 128: 1.9 s, 256: 1.8, 512: 1.8, 1024 and 2048: 2.6 (pass 0, indirect_room)
 
 USAGE = ("usage: blender -b SCENE.blend -P export_scene.py -- OUT.gltf "
-         "[--samples N] [--max-edge METRES] [--min-edge METRES] [--tolerance LEVELS] "
+         "[--samples N] [--max-edge METRES] [--min-edge METRES] [--detail-edge METRES] [--tolerance LEVELS] "
          "[--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N] [--seed N]")
 
 
 def parse(args):
-    opts = {"out": None, "samples": 128, "max_edge": 0.5, "min_edge": 0.05, "tolerance": 2.0,
+    opts = {"out": None, "samples": 128, "max_edge": 0.5, "min_edge": 0.0125, "detail_edge": 0.1,
+            "tolerance": 2.0,
             "max_points": 200000, "max_passes": 12, "noise_target": 0.0, "bounces": 4, "threads": 0,
             "seed": 0}
-    reals = ("max_edge", "min_edge", "tolerance", "noise_target")  # the rest are whole numbers
+    reals = ("max_edge", "min_edge", "detail_edge", "tolerance", "noise_target")  # the rest are whole numbers
     i = 0
     while i < len(args):
         a = args[i]
-        if a in ("--samples", "--max-edge", "--min-edge", "--tolerance", "--max-points", "--max-passes",
+        if a in ("--samples", "--max-edge", "--min-edge", "--detail-edge", "--tolerance", "--max-points", "--max-passes",
                  "--noise-target", "--bounces", "--threads", "--seed"):
             if i + 1 >= len(args):
                 lb.fail("%s needs a value\n%s" % (a, USAGE), 2)
@@ -79,6 +81,8 @@ def parse(args):
         lb.fail("no output file\n" + USAGE, 2)
     if opts["min_edge"] > opts["max_edge"]:
         lb.fail("--min-edge (%g m) is longer than --max-edge (%g m)" % (opts["min_edge"], opts["max_edge"]), 2)
+    if opts["min_edge"] > opts["detail_edge"]:
+        lb.fail("--min-edge (%g m) is longer than --detail-edge (%g m)" % (opts["min_edge"], opts["detail_edge"]), 2)
     if not opts["out"].endswith(".gltf"):
         lb.fail("the output must be a .gltf file (written with its .bin and images beside it)", 2)
     return opts
@@ -340,7 +344,7 @@ def complete_gltf(path, opts, blend_path, warnings, lit_back):
         "source": os.path.basename(blend_path),
         "illuminance": "Cycles DIFFUSE bake (DIRECT+INDIRECT, no COLOR), lux = 683*pi*value",
         "samples": opts["samples"], "max_edge_m": opts["max_edge"], "min_edge_m": opts["min_edge"],
-        "tolerance_levels": opts["tolerance"], "diffuse_bounces": opts["bounces"], "map": opts["map"],
+        "detail_edge_m": opts["detail_edge"], "tolerance_levels": opts["tolerance"], "diffuse_bounces": opts["bounces"], "map": opts["map"],
         "nits_per_blender_radiance": lb.NITS_PER_RADIANCE, "warnings": warnings,
     }
     tmp = path + ".tmp"
@@ -409,7 +413,8 @@ def main():
     # the original wiring is back before the glTF exporter reads them.
     rewired, restore_materials = lb.make_materials_lambertian()
     lb.log("%d materials baked as Lambertian diffuse + emission; %d samples a point, tolerance %.3g levels, "
-           "edges %.3g-%.3g m" % (rewired, opts["samples"], opts["tolerance"], opts["min_edge"], opts["max_edge"]))
+           "edges %.3g-%.3g m (below %.3g m only where the light changes sharply)"
+           % (rewired, opts["samples"], opts["tolerance"], opts["min_edge"], opts["max_edge"], opts["detail_edge"]))
     try:
         maps, stats = imap.build(objects, set(needed), opts)
     finally:

@@ -218,9 +218,10 @@ def ordered(a, b):
 class ObjectMap:
     """One object's mesh being refined, and the values baked on it."""
 
-    def __init__(self, ob, sides, max_edge, albedo, tolerance):
+    def __init__(self, ob, sides, max_edge, albedo, tolerance, detail_edge):
         self.ob = ob
         self.tolerance = tolerance          # display levels a midpoint may differ by
+        self.detail_edge = detail_edge      # metres: shorter edges need a sharper change to split
         self.sides = sides                  # (1,) or (1, -1): front, back
         self.albedo = albedo                # per material index, for the tone curve
         self.m = np.array(ob.matrix_world)
@@ -254,6 +255,14 @@ class ObjectMap:
         d = (a.x - b.x, a.y - b.y, a.z - b.z)
         return math.sqrt(sum((r[0] * d[0] + r[1] * d[1] + r[2] * d[2]) ** 2 for r in self.rows))
 
+    def threshold(self, length):
+        """Display levels an edge of this length must disagree by to be split:
+        the tolerance down to detail_edge, then growing as (detail_edge /
+        length)^2. A smooth change of light halves its disagreement twice per
+        halving of the edge, so it stops near detail_edge; a sharp one (a spot's
+        rim, a shadow's edge) keeps disagreeing and is followed down to min_edge."""
+        return self.tolerance * max(1.0, (self.detail_edge / max(length, 1e-12)) ** 2)
+
     def coarse_refine(self, max_edge):
         for _ in range(64):
             long_edges = [e for e in self.bm.edges if self.world_length(e) > max_edge]
@@ -272,11 +281,29 @@ class ObjectMap:
                     if key not in self.known:
                         probes.add((tag, "v", key), tag, v.co, f, s)
 
-    def request_candidates(self, probes, tag, min_edge):
+    def ends_differ(self, tone, e, levels):
+        """Whether the display levels at an edge's two ends differ by more than
+        `levels` (and beyond the noise), on any face and side."""
+        a, b = self.vk[e.verts[0].index], self.vk[e.verts[1].index]
+        for f in e.link_faces:
+            nk = nkey(f)
+            for s in self.sides:
+                va, vb = self.known.get((s, a, nk)), self.known.get((s, b, nk))
+                if va is not None and vb is not None and self.disagreement(tone, f, va, [vb], 1.0) > levels:
+                    return True
+        return False
+
+    def request_candidates(self, probes, tag, min_edge, tone):
         for e in self.cand_edges:
             if not e.is_valid or self.ekey(e) in self.settled:
                 continue
-            if self.world_length(e) < 2 * min_edge:
+            length = self.world_length(e)
+            # Shorter than detail_edge, an edge is worth a probe only across a
+            # sharp change: where the light steps between its ends, the midpoint
+            # misses the interpolation by half the step, so ends within twice the
+            # threshold cannot split (and a smooth change's midpoint misses by less).
+            if length < 2 * min_edge or (length < self.detail_edge and (
+                    tone is None or not self.ends_differ(tone, e, 2.0 * self.threshold(length)))):
                 self.settled.add(self.ekey(e))
                 continue
             mk = self.mid(e)
@@ -421,16 +448,16 @@ class ObjectMap:
             return np.zeros(0), np.zeros(0)
         return np.asarray(albedo) * (np.asarray(values).reshape(-1, 3) @ LUMA) / math.pi, np.asarray(area)
 
-    def differs(self, tone, f, measured, corners, weight):
-        """Whether a baked value differs from the value interpolated from `corners`
-        (a list of (value, sigma)) beyond the noise and the tolerance."""
+    def disagreement(self, tone, f, measured, corners, weight):
+        """The display levels by which a baked value differs from the value
+        interpolated from `corners` (a list of (value, sigma)); 0 within the noise."""
         y = float(LUMA @ measured[0])
         yi = sum(float(LUMA @ c[0]) for c in corners) * weight
         var = float(LUMA @ measured[1]) ** 2 + sum(float(LUMA @ c[1]) ** 2 for c in corners) * weight * weight
         if abs(y - yi) <= NOISE_SIGMAS * math.sqrt(var):
-            return False
+            return 0.0
         k = self.face_albedo(f) / math.pi
-        return abs(tone.level(k * y) - tone.level(k * yi)) > self.tolerance
+        return abs(tone.level(k * y) - tone.level(k * yi))
 
     def decide(self, tone, min_edge):
         """Marks the candidate edges to split; returns them (in a fixed order)."""
@@ -439,16 +466,16 @@ class ObjectMap:
             if not e.is_valid or self.ekey(e) in self.settled:
                 continue
             mk = self.mid(e)
-            split = False
+            delta = 0.0
             for f in e.link_faces:
                 nk = nkey(f)
                 for s in self.sides:
                     m = self.known.get((s, mk, nk))
                     a = self.known.get((s, self.vk[e.verts[0].index], nk))
                     b = self.known.get((s, self.vk[e.verts[1].index], nk))
-                    if m is not None and a is not None and b is not None and self.differs(tone, f, m, [a, b], 0.5):
-                        split = True
-            if split:
+                    if m is not None and a is not None and b is not None:
+                        delta = max(delta, self.disagreement(tone, f, m, [a, b], 0.5))
+            if delta > self.threshold(self.world_length(e)):
                 to_split[e] = None
             else:
                 self.settled.add(self.ekey(e))
@@ -462,7 +489,8 @@ class ObjectMap:
                 corners = [self.known.get((s, self.vk[v.index], nk)) for v in f.verts]
                 if c is None or any(x is None for x in corners):
                     continue
-                if self.differs(tone, f, c, corners, 1.0 / len(corners)):
+                delta = self.disagreement(tone, f, c, corners, 1.0 / len(corners))
+                if delta > self.threshold(max(self.world_length(e) for e in f.edges)):
                     for e in f.edges:
                         if self.world_length(e) >= 2 * min_edge:
                             to_split[e] = None
@@ -513,16 +541,44 @@ class ObjectMap:
         return len(new_verts)
 
 
+def image_albedo(image, cache={}):
+    """The mean linear luminance of an image's pixels (Blender gives a byte
+    image's pixels as stored, sRGB-encoded; a float image's as linear)."""
+    if image.name not in cache:
+        w, h = image.size[0], image.size[1]
+        if w * h == 0 or image.channels < 3:
+            cache[image.name] = 1.0
+        else:
+            px = np.empty(w * h * image.channels, dtype=np.float32)
+            image.pixels.foreach_get(px)
+            rgb = px.reshape(-1, image.channels)[:, :3].astype(np.float64)
+            if not image.is_float and image.colorspace_settings.name == 'sRGB':
+                rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+            cache[image.name] = float((rgb @ LUMA).mean())
+    return cache[image.name]
+
+
 def material_albedo(ob):
-    """Luminance of each material slot's base colour (1 where an image drives it)."""
+    """Per material slot, what scales the illuminance into luminance for the
+    tone curve: the base colour's luminance (an image's mean linear luminance
+    where an Image Texture drives it, 1 where anything else does) times the
+    larger of kd and ktd (a side's illuminance shows through either). The
+    tolerance is in display levels, so an albedo too high judges a textured
+    floor's spot in the tone curve's flat top and leaves it coarse."""
     out = []
     for slot in ob.material_slots:
         node = lb.principled_node(slot.material)
-        if node is None or node.inputs["Base Color"].is_linked:
+        kd, ktd = lb.material_kd_ktd(slot.material)
+        if node is None:
             out.append(1.0)
+            continue
+        base = node.inputs["Base Color"]
+        if not base.is_linked:
+            c = float(LUMA @ np.array(base.default_value[:3]))
         else:
-            c = node.inputs["Base Color"].default_value
-            out.append(float(LUMA @ np.array(c[:3])))
+            src = base.links[0].from_node
+            c = image_albedo(src.image) if src.type == 'TEX_IMAGE' and src.image is not None else 1.0
+        out.append(c * max(kd, ktd))
     return out or [1.0]
 
 
@@ -539,12 +595,13 @@ def build(objects, back_names, opts):
     maps = []
     for ob in objects:
         om = ObjectMap(ob, (1, -1) if ob.name in back_names else (1,), opts["max_edge"], material_albedo(ob),
-                       opts["tolerance"])
+                       opts["tolerance"], opts["detail_edge"])
         maps.append(om)
     lb.log("coarse meshes: %d triangles (max edge %.3g m)" % (sum(len(om.bm.faces) for om in maps), opts["max_edge"]))
     passes = []
     total = 0
     refining = opts["max_passes"] > 0   # 0: the coarse mesh's values only
+    tone = None                         # the tone curve of the map so far (none before the first bake)
     for pass_index in range(opts["max_passes"] + 2):
         probes = Probes()
         for i, om in enumerate(maps):
@@ -552,7 +609,7 @@ def build(objects, back_names, opts):
         missing = len(probes)
         if refining:
             for i, om in enumerate(maps):
-                om.request_candidates(probes, i, opts["min_edge"])
+                om.request_candidates(probes, i, opts["min_edge"], tone)
             if total + len(probes) > opts["max_points"]:
                 lb.log("point budget (--max-points %d) reached: refinement stops" % opts["max_points"])
                 refining = False
