@@ -3,7 +3,7 @@ camera, and a side-by-side picture.
 
     blender -b SCENE.blend -P scripts/blender/render.py -- OUT_DIR RENDER_DIR \
         [--stem NAME] [--lumitex PATH] [--samples N] [--output-samples N] \
-        [--bounces N] [--scale PERCENT] [--gltf LABEL=PATH ...]
+        [--bounces N] [--scale PERCENT] [--gltf LABEL=PATH ...] [--reference-exr PATH]
 
 OUT_DIR is lumitex's output folder for this scene (OUT_DIR/<stem>.glb, .wrz or
 .wrl, .vertexcolor.glb, .report.json). Writes into RENDER_DIR:
@@ -22,11 +22,17 @@ With --gltf LABEL=PATH (repeatable), only the reference and those glTF files
 are rendered, as LABEL.png (OUT_DIR needs only <stem>.report.json): the
 benchmarks compare other atlases on lumitex's layout this way.
 
+With --reference-exr PATH, the reference is not rendered: PATH (a reference.exr
+this script rendered before, of the same scene, view and --scale) is copied and
+tone-mapped like this export. The benchmarks render one reference at many
+samples and compare every variant with it.
+
 Every render: Cycles on the CPU, no denoising, Standard view transform, black
 world. Outputs are unlit, so they need samples only for antialiasing.
 """
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -39,12 +45,13 @@ import lumitex_blender as lb  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 USAGE = ("usage: blender -b SCENE.blend -P render.py -- OUT_DIR RENDER_DIR [--stem NAME] [--lumitex PATH] "
-         "[--samples N] [--output-samples N] [--bounces N] [--scale PERCENT] [--gltf LABEL=PATH ...]")
+         "[--samples N] [--output-samples N] [--bounces N] [--scale PERCENT] [--gltf LABEL=PATH ...] "
+         "[--reference-exr PATH]")
 
 
 def parse(args):
     opts = {"stem": None, "lumitex": os.path.join(REPO, "build", "lumitex"), "samples": 64,
-            "output_samples": 16, "bounces": 4, "scale": 100, "gltf": []}
+            "output_samples": 16, "bounces": 4, "scale": 100, "gltf": [], "reference_exr": None}
     pos = []
     i = 0
     while i < len(args):
@@ -56,6 +63,11 @@ def parse(args):
             if not os.path.isfile(path):
                 lb.fail("--gltf %s: no such file" % path)
             opts["gltf"].append((label, os.path.abspath(path)))
+            i += 2
+        elif a == "--reference-exr":
+            if i + 1 >= len(args) or not os.path.isfile(args[i + 1]):
+                lb.fail("--reference-exr takes an existing file\n%s" % USAGE, 2)
+            opts["reference_exr"] = os.path.abspath(args[i + 1])
             i += 2
         elif a in ("--stem", "--lumitex", "--samples", "--output-samples", "--bounces", "--scale"):
             if i + 1 >= len(args):
@@ -281,8 +293,14 @@ def main():
     scene.render.resolution_percentage = opts["scale"]
     # The materials as lumitex models them (export_scene.py bakes the same way).
     log["reference_materials_lambertian"] = lb.make_materials_lambertian()[0]
-    lb.log("rendering the reference (%d samples)..." % opts["samples"])
-    log["seconds"]["reference"] = render_to(scene, os.path.join(rd, "reference.exr"), 'OPEN_EXR')
+    if opts["reference_exr"]:
+        lb.log("the reference: %s" % opts["reference_exr"])
+        log["reference_exr"] = opts["reference_exr"]
+        if os.path.abspath(os.path.join(rd, "reference.exr")) != opts["reference_exr"]:
+            shutil.copyfile(opts["reference_exr"], os.path.join(rd, "reference.exr"))
+    else:
+        lb.log("rendering the reference (%d samples)..." % opts["samples"])
+        log["seconds"]["reference"] = render_to(scene, os.path.join(rd, "reference.exr"), 'OPEN_EXR')
     tm = subprocess.run([opts["lumitex"], "tonemap", os.path.join(rd, "reference.exr"), "--like", report,
                          "-o", os.path.join(rd, "reference.png"), "--scale", repr(lb.NITS_PER_RADIANCE)],
                         capture_output=True, text=True)
