@@ -9,8 +9,8 @@ path-traced reference per scene (docs/BENCHMARKS.md).
         [--new-args "..."] [--out docs/bench/blender_e2e.json]
 
 For each examples/blender scene, --runs times in the order old, new:
-  1. OLD_CHECKOUT/scripts/blender/export_scene.py -- --samples N --max-edge E
-     (E 0.1, 0.15 for indirect_room: what that script was run with), then
+  1. OLD_CHECKOUT/scripts/blender/export_scene.py -- --samples N at that
+     script's defaults (c437786: the uniform map, --max-edge 0.1), then
      `lumitex export --gzip --baseline vertex-color`; the same for today's
      export_scene.py at its defaults (plus --new-args). Timed as whole
      processes, Blender's start included, and by the script's own "in all".
@@ -38,9 +38,6 @@ import time
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(REPO, "tests", "blender"))
 import check_renders  # noqa: E402
-
-OLD_MAX_EDGE = {"indirect_room": 0.15}
-
 
 def arg(name, default):
     return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
@@ -105,7 +102,7 @@ def main():
             for which in ("old", "new"):
                 script = os.path.join(old if which == "old" else REPO, "scripts", "blender", "export_scene.py")
                 gltf = os.path.join(d, "%s.gltf" % which)
-                extra = ["--max-edge", str(OLD_MAX_EDGE.get(scene, 0.1))] if which == "old" else new_args
+                extra = [] if which == "old" else new_args
                 t_export, res = run(["blender", "-b", blend, "-P", script, "--", gltf, "--samples", samples] + extra,
                                     log=os.path.join(d, which + ".export.log"))
                 triangles, script_s = in_all(res.stdout)
