@@ -3,7 +3,8 @@ Cycles-baked illuminance in lux.
 
     blender -b SCENE.blend -P scripts/blender/export_scene.py -- OUT.gltf \
         [--samples N] [--max-edge METRES] [--min-edge METRES] [--detail-edge METRES]
-        [--tolerance LEVELS] [--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N] [--threads N] [--seed N]
+        [--tolerance LEVELS] [--max-points N] [--max-passes N] [--noise-target LEVELS] [--bounces N]
+        [--threads N] [--seed N]
 
 For every renderable mesh (modifiers applied): back sides are baked only where a
 light, an emitter or the camera can reach them (backs_to_bake); Cycles bakes
@@ -51,8 +52,8 @@ def parse(args):
     i = 0
     while i < len(args):
         a = args[i]
-        if a in ("--samples", "--max-edge", "--min-edge", "--detail-edge", "--tolerance", "--max-points", "--max-passes",
-                 "--noise-target", "--bounces", "--threads", "--seed"):
+        if a in ("--samples", "--max-edge", "--min-edge", "--detail-edge", "--tolerance", "--max-points",
+                 "--max-passes", "--noise-target", "--bounces", "--threads", "--seed"):
             if i + 1 >= len(args):
                 lb.fail("%s needs a value\n%s" % (a, USAGE), 2)
             try:
@@ -344,7 +345,8 @@ def complete_gltf(path, opts, blend_path, warnings, lit_back):
         "source": os.path.basename(blend_path),
         "illuminance": "Cycles DIFFUSE bake (DIRECT+INDIRECT, no COLOR), lux = 683*pi*value",
         "samples": opts["samples"], "max_edge_m": opts["max_edge"], "min_edge_m": opts["min_edge"],
-        "detail_edge_m": opts["detail_edge"], "tolerance_levels": opts["tolerance"], "diffuse_bounces": opts["bounces"], "map": opts["map"],
+        "detail_edge_m": opts["detail_edge"], "tolerance_levels": opts["tolerance"],
+        "diffuse_bounces": opts["bounces"], "map": opts["map"],
         "nits_per_blender_radiance": lb.NITS_PER_RADIANCE, "warnings": warnings,
     }
     tmp = path + ".tmp"

@@ -541,9 +541,13 @@ class ObjectMap:
         return len(new_verts)
 
 
-def image_albedo(image, cache={}):
+_IMAGE_ALBEDO = {}     # image name -> image_albedo, once a run
+
+
+def image_albedo(image):
     """The mean linear luminance of an image's pixels (Blender gives a byte
     image's pixels as stored, sRGB-encoded; a float image's as linear)."""
+    cache = _IMAGE_ALBEDO
     if image.name not in cache:
         w, h = image.size[0], image.size[1]
         if w * h == 0 or image.channels < 3:
