@@ -1,7 +1,10 @@
 // lumitex's command line: argv into settings, the job's status into an exit code.
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <iostream>
+#include <string>
 #include <thread>
 
 #include <pthread.h>
@@ -38,6 +41,27 @@ void handle_interrupts() {
   }).detach();
 }
 
+// An export touches gigabytes of fresh memory, and with 4 KiB pages the faults
+// alone were a third of reading the paper-scale scene's 10,000 textures
+// (docs/BENCHMARKS.md, "Huge pages"). glibc (2.35 on) backs malloc with
+// transparent huge pages when the tunable glibc.malloc.hugetlb=1 is set, and it
+// reads tunables only when a program starts. So lumitex runs itself again once,
+// with the tunable added to GLIBC_TUNABLES, unless the environment already
+// names it (the user's choice stands) or LUMITEX_HUGE_PAGES=0. Where the exec
+// fails, the run goes on with ordinary pages. The outputs are the same bytes.
+void use_huge_pages(char** argv) {
+  const char* off = std::getenv("LUMITEX_HUGE_PAGES");
+  if (off != nullptr && std::strcmp(off, "0") == 0) return;
+  const char* old = std::getenv("GLIBC_TUNABLES");
+  std::string tunables = old != nullptr ? old : "";
+  if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;
+  std::string with = tunables.empty() ? "glibc.malloc.hugetlb=1" : tunables + ":glibc.malloc.hugetlb=1";
+  if (setenv("GLIBC_TUNABLES", with.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);
+  if (old != nullptr) setenv("GLIBC_TUNABLES", old, 1);  // the exec failed: as it was
+  else unsetenv("GLIBC_TUNABLES");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,9 +72,10 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   const CliOptions& o = parsed.value();
-  handle_interrupts();
   if (o.help) { std::cout << help_text(); return kExitOk; }
   if (o.version) { std::cout << "lumitex 0.1.0\n"; return kExitOk; }
+  use_huge_pages(argv);  // before any thread exists
+  handle_interrupts();
 
   if (o.command == "tonemap") {
     TonemapJob tj;

@@ -124,3 +124,37 @@ TEST(Cli, WriterOptionsAndTheirContradictions) {
   expect_usage_error({"export", "in.gltf", "-o", "out", "--baseline", "vertex-color", "--false-color", "luminance"}, "--baseline");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--baseline", "textures"}, "--baseline takes");
 }
+
+namespace {
+
+// How many times a program started during one export: LD_SHOW_AUXV makes the
+// loader print the auxiliary vector (AT_EXECFN among it) at every start.
+int program_starts(const std::string& env, const std::string& out) {
+  std::string log = out + "/auxv.txt";
+  std::string cmd = "env -u GLIBC_TUNABLES " + env + " LD_SHOW_AUXV=1 " + std::string(LUMITEX_BINARY) + " export " +
+                    test::source_path("examples/spot_room/scene.gltf") + " -o " + out + "/o --quiet --formats gltf >" + log +
+                    " 2>&1";
+  int rc = std::system(cmd.c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << cmd << "\n" << test::slurp(log);
+  std::string text = test::slurp(log);
+  int n = 0;
+  for (size_t at = text.find("AT_EXECFN:"); at != std::string::npos; at = text.find("AT_EXECFN:", at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+// cli/main.cpp runs lumitex once more with glibc.malloc.hugetlb=1 in
+// GLIBC_TUNABLES (malloc on transparent huge pages), unless LUMITEX_HUGE_PAGES=0
+// or the environment already names that tunable; the outputs are the same bytes.
+TEST(Cli, RunsItselfOnceMoreWithHugePagesForMalloc) {
+  std::string on = test::temp_dir("huge_pages_on"), off = test::temp_dir("huge_pages_off"),
+              own = test::temp_dir("huge_pages_own");
+  int starts_off = program_starts("LUMITEX_HUGE_PAGES=0", off);
+  ASSERT_GE(starts_off, 1);
+  EXPECT_EQ(program_starts("", on), starts_off + 1);
+  EXPECT_EQ(program_starts("GLIBC_TUNABLES=glibc.malloc.hugetlb=0", own), starts_off);
+  std::string a = test::slurp(on + "/o/scene.glb"), b = test::slurp(off + "/o/scene.glb");
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+}
