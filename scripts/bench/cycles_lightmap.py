@@ -6,7 +6,7 @@ table (docs/BENCHMARKS.md).
 
     /usr/bin/python3 scripts/bench/cycles_lightmap.py [--scenes spot_room,indirect_room,furnished_room]
         [--samples 128] [--lightmap-samples 4,16,64,256] [--work /tmp/lumitex-lightmap]
-        [--out docs] [--lumitex build/lumitex]
+        [--out docs] [--lumitex build/lumitex] [--reference-exr PATTERN]
 
 For each examples/blender scene:
   1. lumitex, timed: scripts/blender/export_scene.py at its defaults (--samples
@@ -20,7 +20,9 @@ For each examples/blender scene:
      tonemap --like` step 1's report for each atlas (the same per-texel mapping);
      the atlases replace lumitex's in a copy of step 1's glTF. Cycles gets
      lumitex's layout for free: a user would also have to unwrap the scene.
-  4. scripts/blender/render.py renders the reference (--samples) and every glTF
+  4. scripts/blender/render.py renders the reference (--samples; or reuses
+     --reference-exr, a path where {scene} stands for the scene's name, e.g. the
+     2048-sample references of scripts/bench/blender_e2e.py) and every glTF
      from the scene's camera; tests/blender/check_renders.py's figures compare
      them (spot error, image error over 5 x 5 and 11 x 11 pixels, 8-bit levels).
 Bytes: .gltf + .bin + atlas PNGs (the same geometry for all).
@@ -136,6 +138,8 @@ def bench_scene(name, work, opts):
            "--lumitex", lumitex, "--samples", str(samples)]
     for r in rows:
         cmd += ["--gltf", "%s=%s" % (r["label"], r["gltf"])]
+    if opts["reference_exr"]:
+        cmd += ["--reference-exr", opts["reference_exr"].replace("{scene}", name)]
     run(cmd, env=opts["env"])
     ref = check_renders.load(os.path.join(renders, "reference.png"))
     spot = check_renders.spot_region(ref)
@@ -176,7 +180,7 @@ def picture(res, out_png):
 
 def main():
     opts = {"lumitex": os.path.abspath(arg("--lumitex", os.path.join(REPO, "build", "lumitex"))),
-            "samples": int(arg("--samples", "128"))}
+            "samples": int(arg("--samples", "128")), "reference_exr": arg("--reference-exr", None)}
     lightmap_samples = [int(s) for s in arg("--lightmap-samples", "4,16,64,256").split(",")]
     work = os.path.abspath(arg("--work", "/tmp/lumitex-lightmap"))
     out_docs = os.path.abspath(arg("--out", os.path.join(REPO, "docs")))
@@ -203,6 +207,7 @@ def main():
     os.makedirs(os.path.join(out_docs, "bench"), exist_ok=True)
     with open(os.path.join(out_docs, "bench", "cycles_lightmap.json"), "w") as f:
         json.dump({"cpu": cpu, "cores": os.cpu_count(), "samples": opts["samples"],
+                   "reference_exr": opts["reference_exr"],
                    "lightmap_samples": lightmap_samples, "results": results}, f, indent=1)
     print("\n".join(table(r) + "\n" for r in results))
 
