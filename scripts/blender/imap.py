@@ -188,6 +188,12 @@ class ToneCurve:
         return 255.0 * (12.92 * ld if ld <= 0.0031308 else 1.055 * math.pow(max(ld, 0.0), 1 / 2.4) - 0.055)
 
 
+def entry(value, sigma):
+    """A baked value as the map keeps it: (value, sigma, their luminances), the
+    luminances computed once here rather than at every comparison."""
+    return (value, sigma, float(LUMA @ value), float(LUMA @ sigma))
+
+
 def vkey(v):
     """A vertex's position, exactly (bmesh's midpoint of a split edge is computed
     the same way as midpoint_key, in float32, so the two keys are equal)."""
@@ -234,6 +240,7 @@ class ObjectMap:
         self.bm.normal_update()
         self.bm.verts.index_update()
         self.vk = [vkey(v) for v in self.bm.verts]   # vertex keys by index (a key costs a Vector)
+        self.nks = {}                       # face -> nkey, until the next split
         self.known = {}                     # (side, vkey, nkey) -> (value, sigma)
         self.samples = {}                   # vertex key -> samples behind it, in --samples (1 if absent)
         self.centroids = {}                 # (side, face vkeys, nkey) -> (value, sigma)
@@ -243,6 +250,14 @@ class ObjectMap:
         self.probes_baked = 0
         self.splits = 0
         self.lum = None                     # luminances(), until the mesh or its values change
+
+    def nk(self, f):
+        """nkey(f), kept until the mesh is split (a split changes the faces, and
+        bmesh may reuse a freed face's memory for a new one)."""
+        k = self.nks.get(f)
+        if k is None:
+            k = self.nks[f] = nkey(f)
+        return k
 
     def ekey(self, e):
         return ordered(self.vk[e.verts[0].index], self.vk[e.verts[1].index])
@@ -274,7 +289,7 @@ class ObjectMap:
 
     def request_missing(self, probes, tag):
         for f in self.bm.faces:
-            nk = nkey(f)
+            nk = self.nk(f)
             for v in f.verts:
                 for s in self.sides:
                     key = (s, self.vk[v.index], nk)
@@ -286,7 +301,7 @@ class ObjectMap:
         `levels` (and beyond the noise), on any face and side."""
         a, b = self.vk[e.verts[0].index], self.vk[e.verts[1].index]
         for f in e.link_faces:
-            nk = nkey(f)
+            nk = self.nk(f)
             for s in self.sides:
                 va, vb = self.known.get((s, a, nk)), self.known.get((s, b, nk))
                 if va is not None and vb is not None and self.disagreement(tone, f, va, [vb], 1.0) > levels:
@@ -309,7 +324,7 @@ class ObjectMap:
             mk = self.mid(e)
             for f in e.link_faces:
                 for s in self.sides:
-                    key = (s, mk, nkey(f))
+                    key = (s, mk, self.nk(f))
                     if key not in self.known:
                         probes.add((tag, "v", key), tag, mk, f, s)
         for f in self.cand_faces:
@@ -318,12 +333,12 @@ class ObjectMap:
             c = [sum(v.co[j] for v in f.verts) / len(f.verts) for j in range(3)]
             ck = tuple(sorted(self.vk[v.index] for v in f.verts))
             for s in self.sides:
-                key = (s, ck, nkey(f))
+                key = (s, ck, self.nk(f))
                 if key not in self.centroids:
                     probes.add((tag, "c", key), tag, c, f, s)
 
     def store(self, kind, key, value, sigma):
-        (self.known if kind == "v" else self.centroids)[key] = (value, sigma)
+        (self.known if kind == "v" else self.centroids)[key] = entry(value, sigma)
         self.probes_baked += 1
         self.lum = None
 
@@ -331,7 +346,7 @@ class ObjectMap:
         """The (side, vertex, normal) keys the refined mesh's corners use."""
         out = set()
         for f in self.bm.faces:
-            nk = nkey(f)
+            nk = self.nk(f)
             for v in f.verts:
                 for s in self.sides:
                     out.add((s, self.vk[v.index], nk))
@@ -339,11 +354,11 @@ class ObjectMap:
 
     def add_samples(self, key, value, sigma, weight):
         """Combines a vertex's value with `weight` times as many samples more."""
-        v0, s0 = self.known[key]
+        v0, s0 = self.known[key][:2]
         n0 = self.samples.get(key, 1.0)
         w0 = n0 / (n0 + weight)
         w1 = weight / (n0 + weight)
-        self.known[key] = (w0 * v0 + w1 * value, np.sqrt((w0 * s0) ** 2 + (w1 * sigma) ** 2))
+        self.known[key] = entry(w0 * v0 + w1 * value, np.sqrt((w0 * s0) ** 2 + (w1 * sigma) ** 2))
         self.samples[key] = n0 + weight
         self.lum = None
 
@@ -370,7 +385,7 @@ class ObjectMap:
         for e in self.bm.edges:
             mk = self.mid(e)
             for f in e.link_faces:
-                nk = nkey(f)
+                nk = self.nk(f)
                 for s in self.sides:
                     m = self.known.get((s, mk, nk))
                     a = index.get((s, self.vk[e.verts[0].index], nk))
@@ -382,7 +397,7 @@ class ObjectMap:
                     obs_val.append(m[0])
         for f in self.bm.faces:
             ck = tuple(sorted(self.vk[v.index] for v in f.verts))
-            nk = nkey(f)
+            nk = self.nk(f)
             for s in self.sides:
                 c = self.centroids.get((s, ck, nk))
                 ids = [index.get((s, self.vk[v.index], nk)) for v in f.verts]
@@ -419,7 +434,7 @@ class ObjectMap:
             rhs = n[:, None] * p + scatter(wc[:, :, None] * (val[:, None, :] - other))
             x = np.where(free[:, None], rhs / diag[:, None], p)
         for i, key in enumerate(keys):
-            self.known[key] = (np.maximum(x[i], 0.0), sig[i] / math.sqrt(gain[i]))
+            self.known[key] = entry(np.maximum(x[i], 0.0), sig[i] / math.sqrt(gain[i]))
         self.lum = None
         return {key: float(gain[i]) for i, key in enumerate(keys)}
 
@@ -435,7 +450,7 @@ class ObjectMap:
     def compute_luminances(self):
         values, area, albedo = [], [], []
         for f in self.bm.faces:
-            nk = nkey(f)
+            nk = self.nk(f)
             a = f.calc_area() / 3.0
             k = self.face_albedo(f)
             for v in f.verts:
@@ -450,10 +465,10 @@ class ObjectMap:
 
     def disagreement(self, tone, f, measured, corners, weight):
         """The display levels by which a baked value differs from the value
-        interpolated from `corners` (a list of (value, sigma)); 0 within the noise."""
-        y = float(LUMA @ measured[0])
-        yi = sum(float(LUMA @ c[0]) for c in corners) * weight
-        var = float(LUMA @ measured[1]) ** 2 + sum(float(LUMA @ c[1]) ** 2 for c in corners) * weight * weight
+        interpolated from `corners` (a list of entries); 0 within the noise."""
+        y = measured[2]
+        yi = sum(c[2] for c in corners) * weight
+        var = measured[3] ** 2 + sum(c[3] ** 2 for c in corners) * weight * weight
         if abs(y - yi) <= NOISE_SIGMAS * math.sqrt(var):
             return 0.0
         k = self.face_albedo(f) / math.pi
@@ -468,7 +483,7 @@ class ObjectMap:
             mk = self.mid(e)
             delta = 0.0
             for f in e.link_faces:
-                nk = nkey(f)
+                nk = self.nk(f)
                 for s in self.sides:
                     m = self.known.get((s, mk, nk))
                     a = self.known.get((s, self.vk[e.verts[0].index], nk))
@@ -483,7 +498,7 @@ class ObjectMap:
             if not f.is_valid:
                 continue
             ck = tuple(sorted(self.vk[v.index] for v in f.verts))
-            nk = nkey(f)
+            nk = self.nk(f)
             for s in self.sides:
                 c = self.centroids.get((s, ck, nk))
                 corners = [self.known.get((s, self.vk[v.index], nk)) for v in f.verts]
@@ -516,6 +531,7 @@ class ObjectMap:
 
     def split(self, edges):
         edges = self.longest_edge_closure(edges)
+        self.nks = {}
         before = len(self.bm.verts)
         bmesh.ops.subdivide_edges(self.bm, edges=edges, cuts=1, use_grid_fill=True)
         bmesh.ops.triangulate(self.bm, faces=[f for f in self.bm.faces if len(f.verts) > 3],
@@ -682,11 +698,11 @@ def reduce_noise(maps, opts, material, seed):
         gain = om.pool(apply=False)
         k_of = {}
         for f in om.bm.faces:
-            nk = nkey(f)
+            nk = om.nk(f)
             for v in f.verts:
                 k_of[(om.vk[v.index], nk)] = (om.face_albedo(f) / math.pi, f, v)
         for key in sorted(om.used_keys()):
-            value, sigma = om.known[key]
+            value, sigma = om.known[key][:2]
             k, f, v = k_of[key[1:]]
             y, sy = float(LUMA @ value), float(LUMA @ sigma) / math.sqrt(gain[key])
             err = abs(tone.level(k * (y + sy)) - tone.level(k * y))
@@ -720,7 +736,7 @@ def finish(om):
         f.smooth = False
     key_of = []
     for f in om.bm.faces:             # to_mesh keeps this order of faces and corners
-        nk = nkey(f)
+        nk = om.nk(f)
         for v in f.verts:
             key_of.append((om.vk[v.index], nk))
     per_side = {}
