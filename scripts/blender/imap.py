@@ -241,9 +241,9 @@ class ObjectMap:
         self.bm.verts.index_update()
         self.vk = [vkey(v) for v in self.bm.verts]   # vertex keys by index (a key costs a Vector)
         self.nks = {}                       # face -> nkey, until the next split
-        self.known = {}                     # (side, vkey, nkey) -> (value, sigma)
+        self.known = {}                     # (side, vkey, nkey) -> entry(value, sigma)
         self.samples = {}                   # vertex key -> samples behind it, in --samples (1 if absent)
-        self.centroids = {}                 # (side, face vkeys, nkey) -> (value, sigma)
+        self.centroids = {}                 # (side, face vkeys, nkey) -> entry(value, sigma)
         self.settled = set()                # edge keys judged smooth enough
         self.cand_edges = list(self.bm.edges)
         self.cand_faces = list(self.bm.faces)
@@ -273,7 +273,7 @@ class ObjectMap:
     def threshold(self, length):
         """Display levels an edge of this length must disagree by to be split:
         the tolerance down to detail_edge, then growing as (detail_edge /
-        length)^2. A smooth change of light halves its disagreement twice per
+        length)^2. A smooth change of light disagrees a quarter as much at each
         halving of the edge, so it stops near detail_edge; a sharp one (a spot's
         rim, a shadow's edge) keeps disagreeing and is followed down to min_edge."""
         return self.tolerance * max(1.0, (self.detail_edge / max(length, 1e-12)) ** 2)
@@ -702,9 +702,9 @@ def reduce_noise(maps, opts, material, seed):
             for v in f.verts:
                 k_of[(om.vk[v.index], nk)] = (om.face_albedo(f) / math.pi, f, v)
         for key in sorted(om.used_keys()):
-            value, sigma = om.known[key][:2]
+            _, _, y, sy = om.known[key]
             k, f, v = k_of[key[1:]]
-            y, sy = float(LUMA @ value), float(LUMA @ sigma) / math.sqrt(gain[key])
+            sy /= math.sqrt(gain[key])
             err = abs(tone.level(k * (y + sy)) - tone.level(k * y))
             if err <= target:
                 continue
