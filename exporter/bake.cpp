@@ -192,7 +192,9 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
   const int H = chart_rect_height(c);
   out->width = W;
   out->height = H;
-  out->value.assign(size_t(W) * H, glm::vec3(0.0f));
+  // Every texel is written before it leaves kEmpty, so the values need no
+  // clearing (a whole 2 M export 2-8 % faster, docs/BENCHMARKS.md).
+  out->value.resize(size_t(W) * H);
   out->state.assign(size_t(W) * H, kEmpty);
   out->owned = out->edge = out->degenerate_uv = out->overlapping = 0;
   // A chart collapsed to one texel (its value is constant): every triangle maps

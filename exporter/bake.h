@@ -20,10 +20,13 @@ namespace lumitex {
 // from the same snapped values, so what a viewer samples is what was baked.
 std::vector<FixedTriangle> chart_triangles_fixed(const Chart& chart);
 
-// The values of a chart's rectangle before mapping to display values.
+// The values of a chart's rectangle before mapping to display values. One
+// ChartTexels can be reused chart after chart (bake_chart_values keeps its
+// buffers): a value means something only where its state is not kEmpty, so
+// an empty texel's value is whatever an earlier chart left there.
 struct ChartTexels {
   int width = 0, height = 0;
-  std::vector<glm::vec3> value;   // nits (or lux for false colour of illuminance)
+  std::vector<glm::vec3> value;   // nits (or lux for false colour of illuminance); read only where state != kEmpty
   std::vector<uint8_t> state;     // kEmpty, kOwned, kEdge
   uint64_t owned = 0, edge = 0, degenerate_uv = 0, overlapping = 0;
 };

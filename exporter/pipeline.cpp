@@ -11,6 +11,7 @@
 #include <tuple>
 #include <unordered_map>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -197,6 +198,12 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   Status first_error;
   const BakeQuantity quantity = illum ? BakeQuantity::Illuminance : BakeQuantity::Luminance;
   progress("bake", 0.0);
+  // Each thread's chart buffers, reused chart after chart: a fresh pair per
+  // chart cost an allocation, its page faults and a clear of 12 bytes a texel.
+  // Charts above kKeptChartTexels give theirs back, so the threads hold at most
+  // 3.3 MB each.
+  constexpr size_t kKeptChartTexels = size_t(1) << 18;
+  tbb::enumerable_thread_specific<ChartTexels> scratch;
   tbb::parallel_for(size_t(0), n_atlases, [&](size_t a) {
     {
       std::lock_guard<std::mutex> lock(error_mutex);
@@ -208,13 +215,14 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
     if (settings.keep_coverage) baked.assign(size_t(size) * size, 0);
     tbb::parallel_for(size_t(0), by_atlas[a].size(), [&](size_t k) {
       const Chart& c = charts[by_atlas[a][k]];
-      ChartTexels tx;
+      ChartTexels& tx = scratch.local();  // one per thread: a chart's task never waits, so never nests another
       bake_chart_values(scene, surface, c, quantity, &tx);
       if (!baked.empty())  // each chart writes only its own rectangle
         for (int y = 0; y < tx.height; ++y)
           for (int x = 0; x < tx.width; ++x)
             if (tx.state[size_t(y) * tx.width + x] != kEmpty) baked[size_t(c.y + y) * size + size_t(c.x + x)] = 1;
       clipped += map_chart_to_atlas(tx, c, mapping, rgb.data(), size);
+      if (tx.value.capacity() > kKeptChartTexels) tx = ChartTexels();  // a rare large chart's buffers go back
       owned += tx.owned;
       edge += tx.edge;
       degenerate_uv += tx.degenerate_uv;

@@ -153,6 +153,54 @@ TEST(Bake, ChartTexelsMatchTheInterpolatedFormula) {
   }
 }
 
+TEST(Bake, ReusedChartTexelsGiveTheSameAtlasAsFreshOnes) {
+  // The pipeline reuses one ChartTexels per thread without clearing the values:
+  // what an earlier, larger and brighter chart left in the empty texels must
+  // not reach the atlas, the gutter included.
+  auto ramp_chart = [](Scene& s) {
+    Surface surf = collect_surface(s);
+    std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+    Chart c = charts.at(0);
+    c.texels_per_metre = 10;
+    chart_size_px(c, 10, &c.width_px, &c.height_px);
+    c.gutter = 2;
+    return std::make_pair(surf, c);
+  };
+  Scene ramp = test::one_primitive_scene({{0, 0, 0}, {2, 0, 0}, {2, 1, 0}, {0, 1, 0}}, {0, 1, 2, 0, 2, 3},
+                                         {{0, 0, 0}, {2000, 1000, 500}, {2000, 1000, 500}, {0, 0, 0}});
+  // A larger square: its bright texels lie where the ramp's rectangle has empty ones.
+  Scene bright = test::one_primitive_scene({{0, 0, 0}, {4, 0, 0}, {4, 4, 0}, {0, 4, 0}}, {0, 1, 2, 0, 2, 3},
+                                           {{1e6, 1e6, 1e6}, {1e6, 1e6, 1e6}, {1e6, 1e6, 1e6}, {1e6, 1e6, 1e6}});
+  auto [ramp_surf, ramp_c] = ramp_chart(ramp);
+  auto [bright_surf, bright_c] = ramp_chart(bright);
+  auto atlas_of = [&](const ChartTexels& tx) {
+    DisplayMapping m;
+    SceneStats st;
+    st.log_average_nits = 100.0;
+    st.max_nits = 1000.0;
+    m.tone = make_tone_mapper(ToneMapSettings(), st);
+    const int size = 64;
+    std::vector<uint8_t> atlas(size_t(size) * size * 3, 0);
+    Chart at = ramp_c;
+    at.x = at.y = 0;
+    map_chart_to_atlas(tx, at, m, atlas.data(), size);
+    return atlas;
+  };
+  ChartTexels fresh, reused;
+  bake_chart_values(ramp, ramp_surf, ramp_c, BakeQuantity::Luminance, &fresh);
+  bake_chart_values(bright, bright_surf, bright_c, BakeQuantity::Luminance, &reused);
+  ASSERT_GT(reused.value.size(), fresh.value.size());
+  bake_chart_values(ramp, ramp_surf, ramp_c, BakeQuantity::Luminance, &reused);
+  ASSERT_EQ(reused.state, fresh.state);
+  size_t empty_with_stale = 0;
+  for (size_t i = 0; i < fresh.state.size(); ++i) {
+    if (fresh.state[i] != kEmpty) EXPECT_EQ(reused.value[i], fresh.value[i]) << i;
+    else if (reused.value[i].r > 1e4f) ++empty_with_stale;
+  }
+  EXPECT_GT(empty_with_stale, 0u) << "the test must leave bright values in empty texels";
+  EXPECT_EQ(atlas_of(reused), atlas_of(fresh));
+}
+
 TEST(Bake, IsolatedSubTexelTriangleStillGetsItsTexel) {
   // One tiny triangle: its only texel's centre is outside it, so the texel takes
   // the nearest point of the triangle.
