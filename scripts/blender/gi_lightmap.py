@@ -150,16 +150,7 @@ def bake_collapsed(me, matrix, groups, sources):
         cell = np.array([k % per_row, k // per_row], dtype=np.float64) * COLLAPSED_CELL + 1.0
         corners.append(tri.reshape(-1, 3))
         uvs.append(((flat - lo) * scale + cell).reshape(-1, 2) / side)
-    co = np.concatenate(corners).astype(np.float32)
-    m = len(co)
-    sm = bpy.data.meshes.new("lumitex_collapsed")
-    sm.vertices.add(m)
-    sm.vertices.foreach_set("co", co.ravel())
-    sm.loops.add(m)
-    sm.loops.foreach_set("vertex_index", np.arange(m, dtype=np.int32))
-    sm.polygons.add(m // 3)
-    sm.polygons.foreach_set("loop_start", np.arange(0, m, 3, dtype=np.int32))
-    sm.polygons.foreach_set("loop_total", np.full(m // 3, 3, dtype=np.int32))
+    sm = lb.triangle_soup_mesh("lumitex_collapsed", np.concatenate(corners))
     sm.update(calc_edges=True)
     layer = sm.uv_layers.new(name="cells")
     layer.data.foreach_set("uv", np.concatenate(uvs).astype(np.float32).ravel())
@@ -175,14 +166,7 @@ def bake_collapsed(me, matrix, groups, sources):
     ob = bpy.data.objects.new("lumitex_collapsed", sm)
     bpy.context.scene.collection.objects.link(ob)
     ob.matrix_world = matrix
-    for attr in ("visible_camera", "visible_diffuse", "visible_glossy", "visible_transmission",
-                 "visible_volume_scatter", "visible_shadow"):
-        setattr(ob, attr, False)
-    bpy.ops.object.select_all(action='DESELECT')
-    for s in sources:
-        s.select_set(True)
-    ob.select_set(True)
-    bpy.context.view_layer.objects.active = ob
+    lb.select_bake_target(ob, sources)
     t = time.perf_counter()
     r = bpy.ops.object.bake(type='COMBINED', use_selected_to_active=True, cage_extrusion=CAGE_EXTRUSION,
                             max_ray_distance=0.0, margin=0, use_clear=False, target='IMAGE_TEXTURES')
@@ -260,14 +244,7 @@ def main():
     # The files share one frame: glTF's Y up, and Blender's importer turns it
     # into Blender's Z up (x, y, z) -> (x, -z, y); the export wrote the inverse.
     target.matrix_world = Matrix(((1, 0, 0, 0), (0, 0, -1, 0), (0, 1, 0, 0), (0, 0, 0, 1)))
-    for attr in ("visible_camera", "visible_diffuse", "visible_glossy", "visible_transmission",
-                 "visible_volume_scatter", "visible_shadow"):
-        setattr(target, attr, False)
-    bpy.ops.object.select_all(action='DESELECT')
-    for ob in sources:
-        ob.select_set(True)
-    target.select_set(True)
-    bpy.context.view_layer.objects.active = target
+    lb.select_bake_target(target, sources)
     build_s = time.perf_counter() - t_build
     lb.log(f"{len(me.polygons)} atlas triangles, {rewired} materials as Lambertian diffuse + emission, "
            f"{opts['samples']} samples a texel, {opts['bounces']} diffuse bounces")

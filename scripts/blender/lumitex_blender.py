@@ -186,3 +186,35 @@ def make_materials_lambertian():
             if old is not None:
                 nt.links.new(old, out.inputs["Surface"])
     return len(undo), restore
+
+
+def triangle_soup_mesh(name, corners):
+    """A mesh of separate triangles (no shared corners) from corners[3n, 3]:
+    the bake targets are built this way."""
+    import bpy
+    import numpy as np
+    co = np.ascontiguousarray(corners, dtype=np.float32).reshape(-1, 3)
+    n = len(co)
+    me = bpy.data.meshes.new(name)
+    me.vertices.add(n)
+    me.vertices.foreach_set("co", co.ravel())
+    me.loops.add(n)
+    me.loops.foreach_set("vertex_index", np.arange(n, dtype=np.int32))
+    me.polygons.add(n // 3)
+    me.polygons.foreach_set("loop_start", np.arange(0, n, 3, dtype=np.int32))
+    me.polygons.foreach_set("loop_total", np.full(n // 3, 3, dtype=np.int32))
+    return me
+
+
+def select_bake_target(target, sources):
+    """Makes `target` invisible to every ray and the active object of a
+    "selected to active" bake from `sources`."""
+    import bpy
+    for attr in ("visible_camera", "visible_diffuse", "visible_glossy", "visible_transmission",
+                 "visible_volume_scatter", "visible_shadow"):
+        setattr(target, attr, False)
+    bpy.ops.object.select_all(action='DESELECT')
+    for ob in sources:
+        ob.select_set(True)
+    target.select_set(True)
+    bpy.context.view_layer.objects.active = target
