@@ -200,8 +200,8 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   progress("bake", 0.0);
   // Each thread's chart buffers, reused chart after chart: a fresh pair per
   // chart cost an allocation, its page faults and a clear of 12 bytes a texel.
-  // Charts above kKeptChartTexels give theirs back, so the threads hold at most
-  // 3.3 MB each.
+  // Charts above kKeptChartTexels give theirs back (after their counts are
+  // added), so the threads hold at most 3.4 MB each.
   constexpr size_t kKeptChartTexels = size_t(1) << 18;
   tbb::enumerable_thread_specific<ChartTexels> scratch;
   tbb::parallel_for(size_t(0), n_atlases, [&](size_t a) {
@@ -222,11 +222,11 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
           for (int x = 0; x < tx.width; ++x)
             if (tx.state[size_t(y) * tx.width + x] != kEmpty) baked[size_t(c.y + y) * size + size_t(c.x + x)] = 1;
       clipped += map_chart_to_atlas(tx, c, mapping, rgb.data(), size);
-      if (tx.value.capacity() > kKeptChartTexels) tx = ChartTexels();  // a rare large chart's buffers go back
       owned += tx.owned;
       edge += tx.edge;
       degenerate_uv += tx.degenerate_uv;
       overlapping += tx.overlapping;
+      if (tx.value.capacity() > kKeptChartTexels) tx = ChartTexels();  // a rare large chart's buffers go back
     });
     AtlasImage img;
     img.index = int(a);

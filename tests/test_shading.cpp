@@ -7,6 +7,7 @@
 #include "exporter/bake.h"
 #include "exporter/density.h"
 #include "exporter/gutter.h"
+#include "exporter/pipeline.h"
 #include "exporter/shading.h"
 #include "exporter/texture.h"
 #include "tests/test_util.h"
@@ -157,7 +158,7 @@ TEST(Bake, ReusedChartTexelsGiveTheSameAtlasAsFreshOnes) {
   // The pipeline reuses one ChartTexels per thread without clearing the values:
   // what an earlier, larger and brighter chart left in the empty texels must
   // not reach the atlas, the gutter included.
-  auto ramp_chart = [](Scene& s) {
+  auto chart_of = [](Scene& s) {
     Surface surf = collect_surface(s);
     std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
     Chart c = charts.at(0);
@@ -171,8 +172,8 @@ TEST(Bake, ReusedChartTexelsGiveTheSameAtlasAsFreshOnes) {
   // A larger square: its bright texels lie where the ramp's rectangle has empty ones.
   Scene bright = test::one_primitive_scene({{0, 0, 0}, {4, 0, 0}, {4, 4, 0}, {0, 4, 0}}, {0, 1, 2, 0, 2, 3},
                                            {{1e6, 1e6, 1e6}, {1e6, 1e6, 1e6}, {1e6, 1e6, 1e6}, {1e6, 1e6, 1e6}});
-  auto [ramp_surf, ramp_c] = ramp_chart(ramp);
-  auto [bright_surf, bright_c] = ramp_chart(bright);
+  auto [ramp_surf, ramp_c] = chart_of(ramp);
+  auto [bright_surf, bright_c] = chart_of(bright);
   auto atlas_of = [&](const ChartTexels& tx) {
     DisplayMapping m;
     SceneStats st;
@@ -199,6 +200,28 @@ TEST(Bake, ReusedChartTexelsGiveTheSameAtlasAsFreshOnes) {
   }
   EXPECT_GT(empty_with_stale, 0u) << "the test must leave bright values in empty texels";
   EXPECT_EQ(atlas_of(reused), atlas_of(fresh));
+}
+
+TEST(Bake, ALargeChartIsCountedBeforeItsBuffersGoBack) {
+  // A 1 m square at 700 texels per metre: 490,000 texels, more than a thread
+  // keeps between charts, so the pipeline hands its buffers back; the report
+  // must still count them.
+  Scene s = test::one_primitive_scene({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, {0, 1, 2, 0, 2, 3},
+                                      {{100, 100, 100}, {900, 900, 900}, {900, 900, 900}, {100, 100, 100}});
+  ExportSettings st;
+  st.density.min_texels_per_metre = st.density.max_texels_per_metre = 700.0;
+  StatusOr<BakedScene> b = bake_scene(s, st, nullptr);
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  uint64_t owned = 0, edge = 0;
+  for (const Chart& c : b.value().charts) {
+    ChartTexels tx;
+    bake_chart_values(s, b.value().surface, c, BakeQuantity::Luminance, &tx);
+    owned += tx.owned;
+    edge += tx.edge;
+  }
+  ASSERT_GT(owned, uint64_t(1) << 18) << "the chart must be larger than the buffers a thread keeps";
+  EXPECT_EQ(b.value().report.texels_owned, owned);
+  EXPECT_EQ(b.value().report.texels_edge, edge);
 }
 
 TEST(Bake, IsolatedSubTexelTriangleStillGetsItsTexel) {

@@ -17,10 +17,11 @@ texel's ray starts CAGE_EXTRUSION in front of the atlas mesh and shades the
 scene's surface it hits, with that surface's material and textures) into one
 float image per atlas, at the atlas's size, with lumitex's gutter as margin.
 The atlas mesh itself is invisible to every ray, so it neither shadows nor
-reflects. Charts lumitex collapsed to one texel (constant light; their triangles
-all on the texel's corner, so no texel centre lies in them) are baked apart into a
-scratch image and their mean written around that corner (bake_collapsed). Texels no bake ray reached (Cycles bakes a texel where its centre
-lies in a triangle, and lumitex's layout has charts a few texels wide) take
+reflects. Charts lumitex collapsed to one texel (constant light; their
+triangles all on the texel's corner, so no texel centre lies in them) are baked
+apart into a scratch image and their mean written around that corner
+(bake_collapsed). Texels no bake ray reached (Cycles bakes a texel where its
+centre lies in a triangle, and lumitex's layout has charts a few texels wide) take
 their baked neighbours' mean, up to FILL_TEXELS away, as lumitex fills the
 texels its triangles touch. Each atlas is written as BAKE_DIR/atlas_NN.pfm in nits
 (lumitex_blender.NITS_PER_RADIANCE; `lumitex tonemap --like` maps it with the
@@ -184,6 +185,9 @@ def bake_collapsed(me, matrix, groups, sources):
         if len(baked):
             out[key] = baked.mean(axis=0)
     bpy.data.objects.remove(ob)
+    bpy.data.meshes.remove(sm)
+    bpy.data.materials.remove(mat)
+    bpy.data.images.remove(img)
     return out, dt
 
 
