@@ -12,7 +12,11 @@ it an Emission material that computes
 
 from the corner attributes and the material's textures (sampled by Cycles), and
 bakes EMIT with Cycles into one float image per atlas, at the atlas's size, on
-the lightmap uv, with a margin of lumitex's gutter. Each atlas is written as
+the lightmap uv, with a margin of lumitex's gutter. Triangles no texel centre
+lies in (lumitex's charts collapsed to a texel's corner, or smaller than a
+texel: lumitex_blender.charts_without_texels) are baked apart into a scratch
+image and their mean written into the texels their lookup reads (bake_apart),
+as lumitex's gutter fill does. Each atlas is written as
 PEER_DIR/atlas_NN.pfm (linear float, nits; `lumitex tonemap` maps it with the
 export's tone mapping). PEER_DIR/bake_peer.json records the timings:
 whole script, scene build, the bake operator, image writing.
@@ -285,6 +289,60 @@ def write_pfm(path, image):
         f.write(rgb.tobytes())
 
 
+def bake_apart(me, groups, slot_materials, doc, textures):
+    """Bakes each group of lb.charts_without_texels into its cell of a scratch
+    image (lb.apart_layout): a mesh of those triangles alone, with their uv,
+    illuminance attributes and materials, baked EMIT like the atlases. Returns
+    {(atlas, x, y): mean nits (rgb)} and the bake's seconds."""
+    if not groups:
+        return {}, 0.0
+    keys = sorted(groups)
+    polys = np.concatenate([np.asarray(groups[k], dtype=np.int64) for k in keys])
+    corners = (3 * polys[:, None] + np.arange(3)[None, :]).ravel()   # a triangle soup: corner = vertex = loop
+    def per_corner(collection, attr, width):
+        a = np.empty(len(collection) * width, dtype=np.float32)
+        collection.foreach_get(attr, a)
+        return a.reshape(-1, width)[corners]
+    pos = per_corner(me.vertices, "co", 3)
+    ends = np.cumsum([len(groups[k]) for k in keys])
+    uv, side = lb.apart_layout(np.split(pos.reshape(-1, 3, 3).astype(np.float64), ends[:-1]))
+    img = lb.unbaked_image("lumitex_apart", side)
+    sm = lb.triangle_soup_mesh("lumitex_apart", pos)
+    slot = np.empty(len(me.polygons), dtype=np.int32)
+    me.polygons.foreach_get("material_index", slot)
+    used = sorted(set(slot[polys].tolist()))
+    local = {s: i for i, s in enumerate(used)}
+    sm.polygons.foreach_set("material_index", np.array([local[s] for s in slot[polys]], dtype=np.int32))
+    sm.update(calc_edges=True)
+    for s in used:
+        mi, atlas = slot_materials[s]
+        sm.materials.append(build_material(f"apart_m{mi}_atlas{atlas:02d}", doc["materials"][mi], textures, img))
+    for name, values in (("uv0", per_corner(me.uv_layers["uv0"].data, "uv", 2)), ("lightmap", uv)):
+        sm.uv_layers.new(name=name).data.foreach_set("uv", np.asarray(values, dtype=np.float32).ravel())
+    sm.uv_layers.active = sm.uv_layers["lightmap"]
+    for name in ("E_seen", "E_through"):
+        sm.attributes.new(name, 'FLOAT_COLOR', 'CORNER').data.foreach_set(
+            "color", per_corner(me.attributes[name].data, "color", 4).ravel())
+    ob = bpy.data.objects.new("lumitex_apart", sm)
+    bpy.context.scene.collection.objects.link(ob)
+    bpy.ops.object.select_all(action='DESELECT')
+    ob.select_set(True)
+    bpy.context.view_layer.objects.active = ob
+    t = time.perf_counter()
+    r = bpy.ops.object.bake(type='EMIT', margin=0, use_clear=False)
+    dt = time.perf_counter() - t
+    if 'FINISHED' not in r:
+        lb.fail(f"Cycles bake of the charts without texels did not finish: {r}")
+    out = lb.apart_means(img, keys)
+    materials = list(sm.materials)
+    bpy.data.objects.remove(ob)
+    bpy.data.meshes.remove(sm)
+    for m in materials:
+        bpy.data.materials.remove(m)
+    bpy.data.images.remove(img)
+    return out, dt
+
+
 def main():
     path, out_dir, opts = parse_args()
     os.makedirs(out_dir, exist_ok=True)
@@ -302,6 +360,7 @@ def main():
     for a, s in enumerate(sizes):
         img = bpy.data.images.new(f"atlas_{a:02d}", s, s, alpha=False, float_buffer=True)
         img.colorspace_settings.name = 'Non-Color'  # nits, written as they are
+        lb.fill_image(img, lb.UNBAKED)  # what the bake leaves shows as this
         targets.append(img)
     materials = {}  # (material, atlas) -> slot
     slots = []
@@ -331,20 +390,34 @@ def main():
     bake = scene.render.bake
     bake.margin = gutter
     bake.margin_type = 'EXTEND'
-    bake.use_clear = True
+    bake.use_clear = False
     bake.target = 'IMAGE_TEXTURES'
     scene.cycles.bake_type = 'EMIT'
     lb.log(f"baking EMIT with Cycles, {opts['samples']} sample(s) per texel")
     t_bake = time.perf_counter()
-    r = bpy.ops.object.bake(type='EMIT', margin=gutter, margin_type='EXTEND', use_clear=True)
+    r = bpy.ops.object.bake(type='EMIT', margin=gutter, margin_type='EXTEND', use_clear=False)
     bake_s = time.perf_counter() - t_bake
     if 'FINISHED' not in r:
         lb.fail(f"Cycles bake did not finish: {r}")
     lb.log(f"bake operator {bake_s:.2f} s")
+    images = []
+    for img in targets:
+        px = np.empty(img.size[0] * img.size[1] * 4, dtype=np.float32)
+        img.pixels.foreach_get(px)
+        images.append(px.reshape(img.size[1], img.size[0], 4))
+    groups = lb.charts_without_texels(me, sizes, images, [atlas for _, atlas in sorted(materials, key=materials.get)])
+    apart, apart_s = bake_apart(me, groups, {v: k for k, v in materials.items()}, doc, textures)
+    bake_s += apart_s
+    lb.log(f"{len(groups)} group(s) of triangles no texel centre lies in baked apart in {apart_s:.2f} s"
+           + (f"; {len(groups) - len(apart)} got no texel and stay black" if len(apart) < len(groups) else ""))
 
     t_write = time.perf_counter()
     files = []
     for a, img in enumerate(targets):
+        px = images[a]
+        lb.write_apart(px, a, apart)
+        px[px[:, :, 0] <= lb.UNBAKED / 2] = (0.0, 0.0, 0.0, 1.0)   # far from every triangle: black
+        img.pixels.foreach_set(px.ravel())
         name = f"atlas_{a:02d}.pfm"
         write_pfm(os.path.join(out_dir, name), img)
         files.append(name)
@@ -353,7 +426,8 @@ def main():
     with open(os.path.join(out_dir, "bake_peer.json"), "w") as f:
         json.dump({"lightmap_scene": path, "samples": opts["samples"], "threads": opts["threads"],
                    "blender": bpy.app.version_string, "atlases": files, "atlas_sizes": sizes, "objects": len(objects),
-                   "triangles": corners // 3, "timings_s": {"build": build_s, "bake_operator": bake_s,
+                   "triangles": corners // 3, "charts_without_texels": len(groups),
+                   "charts_without_texels_baked": len(apart), "timings_s": {"build": build_s, "bake_operator": bake_s,
                                                            "write_images": write_s, "script_total": total_s}}, f, indent=1)
     lb.log(f"wrote {len(files)} atlas image(s) to {out_dir} ({total_s:.2f} s in the script)")
 

@@ -17,10 +17,10 @@ texel's ray starts CAGE_EXTRUSION in front of the atlas mesh and shades the
 scene's surface it hits, with that surface's material and textures) into one
 float image per atlas, at the atlas's size, with lumitex's gutter as margin.
 The atlas mesh itself is invisible to every ray, so it neither shadows nor
-reflects. Charts lumitex collapsed to one texel (constant light; their
-triangles all on the texel's corner, so no texel centre lies in them) are baked
-apart into a scratch image and their mean written around that corner
-(bake_collapsed). Texels no bake ray reached (Cycles bakes a texel where its
+reflects. Charts no texel centre lies in (collapsed to one texel's corner for
+constant light, or smaller than a texel: charts_without_texels) are baked
+apart into a scratch image and their mean written into the 2 x 2 texels their
+lookup reads (bake_apart). Texels no bake ray reached (Cycles bakes a texel where its
 centre lies in a triangle, and lumitex's layout has charts a few texels wide) take
 their baked neighbours' mean, up to FILL_TEXELS away, as lumitex fills the
 texels its triangles touch. Each atlas is written as BAKE_DIR/atlas_NN.pfm in nits
@@ -69,7 +69,7 @@ def parse_args():
     return args[0], args[1], opts
 
 
-UNBAKED = -1.0
+UNBAKED = lb.UNBAKED
 FILL_TEXELS = 4
 
 
@@ -99,72 +99,31 @@ def fill_unbaked(px):
     return out, before - int(pending.sum())
 
 
-COLLAPSED_CELL = 8   # texels a side each collapsed chart gets in the scratch image
-
-
-def collapsed_charts(me, sizes):
-    """lumitex collapses a chart whose light is constant to one texel: its
-    triangles all map onto that texel's corner (zero area in the atlas), and the
-    gutter fill copies the value around so bilinear sampling there reads it.
-    Cycles bakes a texel only where its centre lies in a triangle, so it would
-    leave these black. Returns {(slot, x, y): [polygon indices]}, (x, y) the
-    corner in Blender's pixel coordinates (rows from the bottom)."""
-    n = len(me.polygons)
-    uv = np.empty(len(me.loops) * 2, dtype=np.float32)
-    me.uv_layers["lightmap"].data.foreach_get("uv", uv)
-    uv = uv.reshape(-1, 3, 2).astype(np.float64)
-    slot = np.empty(n, dtype=np.int32)
-    me.polygons.foreach_get("material_index", slot)
-    size = np.asarray(sizes, dtype=np.float64)[slot][:, None, None]
-    px = uv * size
-    spread = (px.max(axis=1) - px.min(axis=1)).max(axis=1)
-    groups = {}
-    for i in np.nonzero(spread < 1e-3)[0]:
-        x, y = np.rint(px[i, 0]).astype(int)
-        groups.setdefault((int(slot[i]), int(x), int(y)), []).append(int(i))
-    return groups
-
-
-def bake_collapsed(me, matrix, groups, sources):
-    """Bakes each collapsed chart's triangles into a cell of a scratch image of
-    their own (laid out flat in their plane) with the same COMBINED bake, and
-    returns {(slot, x, y): mean radiance (rgb)} and the bake's seconds."""
+def bake_apart(me, matrix, groups, sources):
+    """Bakes each group of lb.charts_without_texels into its cell of a scratch
+    image (lb.apart_layout) with the same COMBINED bake, and returns {(slot, x,
+    y): mean radiance (rgb)} and the bake's seconds."""
     if not groups:
         return {}, 0.0
     keys = sorted(groups)
-    per_row = int(math.ceil(math.sqrt(len(keys))))
-    side = per_row * COLLAPSED_CELL
     pos = np.empty(len(me.vertices) * 3, dtype=np.float32)
     me.vertices.foreach_get("co", pos)
     pos = pos.reshape(-1, 3).astype(np.float64)
-    corners, uvs = [], []
-    for k, key in enumerate(keys):
-        tri = np.stack([pos[[me.loops[li].vertex_index for li in me.polygons[i].loop_indices]] for i in groups[key]])
-        nrm = np.cross(tri[0, 1] - tri[0, 0], tri[0, 2] - tri[0, 0])
-        nrm /= max(np.linalg.norm(nrm), 1e-30)
-        ax = np.cross(nrm, [1.0, 0.0, 0.0] if abs(nrm[0]) < 0.9 else [0.0, 1.0, 0.0])
-        ax /= np.linalg.norm(ax)
-        ay = np.cross(nrm, ax)
-        flat = np.stack([tri @ ax, tri @ ay], axis=-1)          # (t, 3, 2) in the chart's plane
-        lo, hi = flat.reshape(-1, 2).min(axis=0), flat.reshape(-1, 2).max(axis=0)
-        scale = (COLLAPSED_CELL - 2) / max((hi - lo).max(), 1e-12)
-        cell = np.array([k % per_row, k // per_row], dtype=np.float64) * COLLAPSED_CELL + 1.0
-        corners.append(tri.reshape(-1, 3))
-        uvs.append(((flat - lo) * scale + cell).reshape(-1, 2) / side)
-    sm = lb.triangle_soup_mesh("lumitex_collapsed", np.concatenate(corners))
+    tris = [np.stack([pos[[me.loops[li].vertex_index for li in me.polygons[i].loop_indices]] for i in groups[key]])
+            for key in keys]
+    uv, side = lb.apart_layout(tris)
+    sm = lb.triangle_soup_mesh("lumitex_apart", np.concatenate([t.reshape(-1, 3) for t in tris]))
     sm.update(calc_edges=True)
     layer = sm.uv_layers.new(name="cells")
-    layer.data.foreach_set("uv", np.concatenate(uvs).astype(np.float32).ravel())
-    img = bpy.data.images.new("lumitex_collapsed", side, side, alpha=False, float_buffer=True)
-    img.colorspace_settings.name = 'Non-Color'
-    img.pixels.foreach_set(np.full(side * side * 4, UNBAKED, dtype=np.float32))
-    mat = bpy.data.materials.new("lumitex_collapsed")
+    layer.data.foreach_set("uv", uv.astype(np.float32).ravel())
+    img = lb.unbaked_image("lumitex_apart", side)
+    mat = bpy.data.materials.new("lumitex_apart")
     mat.use_nodes = True
     node = mat.node_tree.nodes.new("ShaderNodeTexImage")
     node.image = img
     mat.node_tree.nodes.active = node
     sm.materials.append(mat)
-    ob = bpy.data.objects.new("lumitex_collapsed", sm)
+    ob = bpy.data.objects.new("lumitex_apart", sm)
     bpy.context.scene.collection.objects.link(ob)
     ob.matrix_world = matrix
     lb.select_bake_target(ob, sources)
@@ -173,17 +132,8 @@ def bake_collapsed(me, matrix, groups, sources):
                             max_ray_distance=0.0, margin=0, use_clear=False, target='IMAGE_TEXTURES')
     dt = time.perf_counter() - t
     if 'FINISHED' not in r:
-        lb.fail(f"Cycles bake of the collapsed charts did not finish: {r}")
-    px = np.empty(side * side * 4, dtype=np.float32)
-    img.pixels.foreach_get(px)
-    px = px.reshape(side, side, 4)[:, :, :3]
-    out = {}
-    for k, key in enumerate(keys):
-        x0, y0 = (k % per_row) * COLLAPSED_CELL, (k // per_row) * COLLAPSED_CELL
-        cell = px[y0:y0 + COLLAPSED_CELL, x0:x0 + COLLAPSED_CELL].reshape(-1, 3)
-        baked = cell[cell[:, 0] > UNBAKED / 2]
-        if len(baked):
-            out[key] = baked.mean(axis=0)
+        lb.fail(f"Cycles bake of the charts without texels did not finish: {r}")
+    out = lb.apart_means(img, keys)
     bpy.data.objects.remove(ob)
     bpy.data.meshes.remove(sm)
     bpy.data.materials.remove(mat)
@@ -256,7 +206,7 @@ def main():
     # Texels no bake ray reaches keep UNBAKED (Cycles bakes a texel only where its
     # centre lies in a triangle; lumitex's layout has charts a few texels wide).
     for img in targets:
-        img.pixels.foreach_set(np.full(img.size[0] * img.size[1] * 4, UNBAKED, dtype=np.float32))
+        lb.fill_image(img, UNBAKED)
     t_bake = time.perf_counter()
     r = bpy.ops.object.bake(type='COMBINED', use_selected_to_active=True, cage_extrusion=CAGE_EXTRUSION,
                             max_ray_distance=0.0, margin=gutter, margin_type='EXTEND',
@@ -265,26 +215,27 @@ def main():
     if 'FINISHED' not in r:
         lb.fail(f"Cycles bake did not finish: {r}")
     lb.log(f"bake operator {bake_s:.2f} s")
-    groups = collapsed_charts(me, sizes)
-    collapsed, collapsed_s = bake_collapsed(me, target.matrix_world.copy(), groups, sources)
-    bake_s += collapsed_s
-    if len(collapsed) < len(groups):
-        lb.log(f"warning: {len(groups) - len(collapsed)} collapsed chart(s) got no baked texel; they stay black")
-    lb.log(f"{len(groups)} collapsed chart(s) (one texel each, their triangles on its corner) baked apart "
-           f"in {collapsed_s:.2f} s")
-
-    t_write = time.perf_counter()
-    files = []
-    unbaked = 0
+    images = []
     for a, img in enumerate(targets):
         px = np.empty(img.size[0] * img.size[1] * 4, dtype=np.float32)
         img.pixels.foreach_get(px)
         if not np.isfinite(px).all():
             lb.fail(f"Cycles baked a non-finite texel into atlas {a}")
-        px = px.reshape(img.size[1], img.size[0], 4)
-        for (slot, x, y), rgb in collapsed.items():   # the four texels around the corner, as lumitex's gutter fill
-            if slot == a:
-                px[max(y - 1, 0):y + 1, max(x - 1, 0):x + 1, :3] = rgb
+        images.append(px.reshape(img.size[1], img.size[0], 4))
+    groups = lb.charts_without_texels(me, sizes, images)
+    apart, apart_s = bake_apart(me, target.matrix_world.copy(), groups, sources)
+    bake_s += apart_s
+    if len(apart) < len(groups):
+        lb.log(f"warning: {len(groups) - len(apart)} chart(s) without texels got no baked texel; they stay black")
+    lb.log(f"{len(groups)} group(s) of triangles no texel centre lies in (charts collapsed to a texel's corner "
+           f"or smaller than a texel) baked apart in {apart_s:.2f} s")
+
+    t_write = time.perf_counter()
+    files = []
+    unbaked = 0
+    for a, img in enumerate(targets):
+        px = images[a]
+        lb.write_apart(px, a, apart)
         px, n = fill_unbaked(px)
         unbaked += n
         img.pixels.foreach_set(px.ravel() * np.float32(lb.NITS_PER_RADIANCE))
@@ -298,8 +249,8 @@ def main():
         json.dump({"scene": bpy.data.filepath, "lightmap_scene": path, "samples": opts["samples"],
                    "bounces": opts["bounces"], "threads": opts["threads"], "blender": bpy.app.version_string,
                    "atlases": files, "atlas_sizes": sizes, "texels": texels, "triangles": len(me.polygons),
-                   "texels_filled_from_neighbours": unbaked, "collapsed_charts": len(groups),
-                   "collapsed_charts_baked": len(collapsed),
+                   "texels_filled_from_neighbours": unbaked, "charts_without_texels": len(groups),
+                   "charts_without_texels_baked": len(apart),
                    "timings_s": {"build": build_s, "bake_operator": bake_s, "write_images": write_s,
                                  "script_total": total_s}}, f, indent=1)
     lb.log(f"wrote {len(files)} atlas image(s) to {out_dir}: {texels} texels x {opts['samples']} samples "

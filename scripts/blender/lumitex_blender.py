@@ -218,3 +218,127 @@ def select_bake_target(target, sources):
         ob.select_set(True)
     target.select_set(True)
     bpy.context.view_layer.objects.active = target
+
+
+UNBAKED = -1.0   # what a bake target holds before the bake: texels it leaves show as this
+APART_CELL = 8   # texels a side each group baked apart gets in its scratch image
+
+
+def fill_image(img, value):
+    import numpy as np
+    img.pixels.foreach_set(np.full(img.size[0] * img.size[1] * 4, value, dtype=np.float32))
+
+
+def unbaked_image(name, side):
+    """A square float image (Non-Color) holding UNBAKED, for a bake to write into."""
+    import bpy
+    img = bpy.data.images.new(name, side, side, alpha=False, float_buffer=True)
+    img.colorspace_settings.name = 'Non-Color'
+    fill_image(img, UNBAKED)
+    return img
+
+
+def texel_footprint(uv, size):
+    """The lower-left texel (x, y) of the 2 x 2 texels a bilinear lookup at
+    each uv point reads (Blender's pixel coordinates, rows from the bottom;
+    texel centres at k + 0.5)."""
+    import numpy as np
+    return np.floor(uv * size - 0.5).astype(np.int64)
+
+
+def charts_without_texels(me, sizes, images, slot_atlas=None):
+    """The triangles of a bake target (uv layer "lightmap"; material slot s
+    bakes into atlas slot_atlas[s], or s) that no texel of an image bake
+    describes, grouped by the 2 x 2 texels their lookup reads. Cycles bakes a texel only where its centre lies
+    in a triangle, and lumitex's layout has charts that hold none:
+    - a chart whose light is constant is collapsed to one texel: its triangles
+      all map onto that texel's corner (zero area in the atlas), and lumitex's
+      gutter fill copies the value around so bilinear sampling there reads it;
+    - a chart smaller than a texel (a small face at the lowest density: the
+      side of a lamp) lies between texel centres.
+    A triangle counts when its uv has no extent (the first case) or when all
+    four texels its centroid's lookup reads still hold UNBAKED after the bake
+    (`images`: each atlas's pixels [h, w, 4], rows from the bottom). Returns
+    {(atlas, x, y): [polygon indices]}, (x, y) the lower-left of those texels."""
+    import numpy as np
+    n = len(me.polygons)
+    uv = np.empty(len(me.loops) * 2, dtype=np.float32)
+    me.uv_layers["lightmap"].data.foreach_get("uv", uv)
+    uv = uv.reshape(-1, 3, 2).astype(np.float64)
+    slot = np.empty(n, dtype=np.int32)
+    me.polygons.foreach_get("material_index", slot)
+    if slot_atlas is not None:
+        slot = np.asarray(slot_atlas, dtype=np.int32)[slot]
+    size = np.asarray(sizes, dtype=np.float64)[slot][:, None]
+    spread = ((uv.max(axis=1) - uv.min(axis=1)) * size).max(axis=1)
+    foot = texel_footprint(uv.mean(axis=1), size)
+    holes = spread < 1e-3
+    for a, px in enumerate(images):
+        h, w = px.shape[:2]
+        sel = np.nonzero(slot == a)[0]
+        x, y = foot[sel, 0], foot[sel, 1]
+        empty = np.ones(len(sel), dtype=bool)
+        for dy in (0, 1):
+            for dx in (0, 1):
+                xx, yy = np.clip(x + dx, 0, w - 1), np.clip(y + dy, 0, h - 1)
+                empty &= px[yy, xx, 0] <= UNBAKED / 2
+        holes[sel] |= empty
+    groups = {}
+    for i in np.nonzero(holes)[0]:
+        groups.setdefault((int(slot[i]), int(foot[i, 0]), int(foot[i, 1])), []).append(int(i))
+    return groups
+
+
+def apart_layout(tris):
+    """Scratch-image uv for groups of triangles baked apart: group k (tris[k],
+    [t, 3, 3] positions) laid flat in its first triangle's plane into cell k of
+    APART_CELL texels, each axis stretched to the cell (a sliver still covers
+    texel centres; only the mean is kept, so the aspect does not matter).
+    Returns (uv [3 * all triangles, 2] in 0-1, the image's side in texels)."""
+    import math
+    import numpy as np
+    per_row = int(math.ceil(math.sqrt(len(tris))))
+    side = per_row * APART_CELL
+    uvs = []
+    for k, tri in enumerate(tris):
+        nrm = np.cross(tri[0, 1] - tri[0, 0], tri[0, 2] - tri[0, 0])
+        nrm /= max(np.linalg.norm(nrm), 1e-30)
+        ax = np.cross(nrm, [1.0, 0.0, 0.0] if abs(nrm[0]) < 0.9 else [0.0, 1.0, 0.0])
+        ax /= np.linalg.norm(ax)
+        ay = np.cross(nrm, ax)
+        flat = np.stack([tri @ ax, tri @ ay], axis=-1)          # (t, 3, 2) in the plane
+        lo, hi = flat.reshape(-1, 2).min(axis=0), flat.reshape(-1, 2).max(axis=0)
+        scale = (APART_CELL - 2) / np.maximum(hi - lo, 1e-12)
+        cell = np.array([k % per_row, k // per_row], dtype=np.float64) * APART_CELL + 1.0
+        uvs.append(((flat - lo) * scale + cell).reshape(-1, 2) / side)
+    return np.concatenate(uvs), side
+
+
+def apart_means(img, keys):
+    """{key: mean rgb of the baked texels of cell k} from a scratch image baked
+    on apart_layout's uv (keys in the layout's order); a cell the bake left
+    empty is left out."""
+    import numpy as np
+    side = img.size[0]
+    per_row = side // APART_CELL
+    px = np.empty(side * side * 4, dtype=np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(side, side, 4)[:, :, :3]
+    out = {}
+    for k, key in enumerate(keys):
+        x0, y0 = (k % per_row) * APART_CELL, (k // per_row) * APART_CELL
+        cell = px[y0:y0 + APART_CELL, x0:x0 + APART_CELL].reshape(-1, 3)
+        baked = cell[cell[:, 0] > UNBAKED / 2]
+        if len(baked):
+            out[key] = baked.mean(axis=0)
+    return out
+
+
+def write_apart(px, atlas, means):
+    """Writes each group's mean into the 2 x 2 texels its lookup reads (px:
+    the atlas's pixels [h, w, 4], rows from the bottom), as lumitex's gutter
+    fill does."""
+    h, w = px.shape[:2]
+    for (a, x, y), rgb in means.items():
+        if a == atlas:
+            px[max(y, 0):min(y + 2, h), max(x, 0):min(x + 2, w), :3] = rgb

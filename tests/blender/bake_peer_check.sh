@@ -40,3 +40,17 @@ for ex in lit_panel spot_room; do
   done
   /usr/bin/python3 "$here/check_bake_peer.py" "$d/measure_lumitex.json" "$d/measure_blender.json"
 done
+# Charts no texel centre lies in (collapsed to one texel, or smaller than one):
+# Cycles' image bake leaves them to its margin, so the peer bakes them apart;
+# their texels must show what lumitex's show.
+d="$work/subtexel"
+echo "== subtexel"
+/usr/bin/python3 "$here/subtexel_scene.py" write "$d/input"
+"$build/lumitex" export "$d/input/scene.gltf" -o "$d/lumitex" --formats gltf --gltf-separate --lightmap-scene \
+  --texels-per-metre 20 --quiet
+blender -b --factory-startup -P "$repo/scripts/blender/bake_peer.py" -- "$d/lumitex/scene.lightmap.glb" "$d/raw" \
+  > "$d/bake.log" 2>&1 || { tail -30 "$d/bake.log"; exit 1; }
+grep "lumitex-blender:" "$d/bake.log"
+"$build/lumitex" tonemap "$d/raw/atlas_00.pfm" --like "$d/lumitex/scene.report.json" -o "$d/blender_atlas_00.png"
+/usr/bin/python3 "$here/subtexel_scene.py" check "$d/lumitex/scene.lightmap.glb" "$d/lumitex/scene_atlas_00.png" \
+  "$d/blender_atlas_00.png"
