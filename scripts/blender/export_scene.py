@@ -26,15 +26,17 @@ import os
 import sys
 import time
 
-import bpy
-import bmesh
-import mathutils
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import lumitex_blender as lb  # noqa: E402  (the standard library only, so it can come first)
+lb.cache_bytecode()
+
+import bpy  # noqa: E402
+import bmesh  # noqa: E402
+import mathutils  # noqa: E402
+import numpy as np  # noqa: E402
+
 import imap  # noqa: E402
 import map_filter  # noqa: E402
-import lumitex_blender as lb  # noqa: E402
 
 BAKE_TILE_SIZE = 256   # pixels; measured 128: 1.9 s, 256: 1.8, 512: 1.8, 1024 and 2048: 2.6 (pass 0, indirect_room)
 

@@ -188,10 +188,11 @@ class ToneCurve:
         return 255.0 * (12.92 * ld if ld <= 0.0031308 else 1.055 * math.pow(max(ld, 0.0), 1 / 2.4) - 0.055)
 
 
-def entry(value, sigma):
+def entry(value, sigma, y=None, sy=None):
     """A baked value as the map keeps it: (value, sigma, their luminances), the
-    luminances computed once here rather than at every comparison."""
-    return (value, sigma, float(LUMA @ value), float(LUMA @ sigma))
+    luminances computed once here rather than at every comparison (or given:
+    a whole pass's, as `values @ LUMA`, which gives the same floats)."""
+    return (value, sigma, float(LUMA @ value) if y is None else y, float(LUMA @ sigma) if sy is None else sy)
 
 
 def vkey(v):
@@ -247,6 +248,7 @@ class ObjectMap:
         self.settled = set()                # edge keys judged smooth enough
         self.cand_edges = list(self.bm.edges)
         self.cand_faces = list(self.bm.faces)
+        self.unbaked = set(self.bm.faces)   # faces that may have corners with no value yet
         self.probes_baked = 0
         self.splits = 0
         self.lum = None                     # luminances(), until the mesh or its values change
@@ -267,8 +269,12 @@ class ObjectMap:
 
     def world_length(self, e):
         a, b = e.verts[0].co, e.verts[1].co
-        d = (a.x - b.x, a.y - b.y, a.z - b.z)
-        return math.sqrt(sum((r[0] * d[0] + r[1] * d[1] + r[2] * d[2]) ** 2 for r in self.rows))
+        dx, dy, dz = a.x - b.x, a.y - b.y, a.z - b.z
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self.rows
+        x = r00 * dx + r01 * dy + r02 * dz
+        y = r10 * dx + r11 * dy + r12 * dz
+        z = r20 * dx + r21 * dy + r22 * dz
+        return math.sqrt(x * x + y * y + z * z)
 
     def threshold(self, length):
         """Display levels an edge of this length must disagree by to be split:
@@ -288,13 +294,25 @@ class ObjectMap:
                                   quad_method='BEAUTY', ngon_method='BEAUTY')
 
     def request_missing(self, probes, tag):
+        """Every corner value still missing, in the mesh's face order. Only the
+        faces a split made can lack one, so the others are skipped (and a face
+        whose corners all have values leaves the set)."""
+        unbaked = self.unbaked
+        done = []
         for f in self.bm.faces:
+            if f not in unbaked:
+                continue
             nk = self.nk(f)
+            missing = False
             for v in f.verts:
                 for s in self.sides:
                     key = (s, self.vk[v.index], nk)
                     if key not in self.known:
                         probes.add((tag, "v", key), tag, v.co, f, s)
+                        missing = True
+            if not missing:
+                done.append(f)
+        unbaked.difference_update(done)
 
     def ends_differ(self, tone, e, levels):
         """Whether the display levels at an edge's two ends differ by more than
@@ -337,8 +355,8 @@ class ObjectMap:
                 if key not in self.centroids:
                     probes.add((tag, "c", key), tag, c, f, s)
 
-    def store(self, kind, key, value, sigma):
-        (self.known if kind == "v" else self.centroids)[key] = entry(value, sigma)
+    def store(self, kind, key, value, sigma, y=None, sy=None):
+        (self.known if kind == "v" else self.centroids)[key] = entry(value, sigma, y, sy)
         self.probes_baked += 1
         self.lum = None
 
@@ -541,6 +559,10 @@ class ObjectMap:
         self.bm.verts.index_update()
         new_verts = self.bm.verts[before:]
         self.vk.extend(vkey(v) for v in new_verts)
+        # Every face a split made or changed has a new vertex; freed faces leave
+        # the set (bmesh may reuse their memory for new ones).
+        self.unbaked = {f for f in self.unbaked if f.is_valid}
+        self.unbaked.update(f for v in new_verts for f in v.link_faces)
         self.lum = None
         edges_next = {}     # insertion-ordered: the same probes in the same order every run
         for v in new_verts:
@@ -642,8 +664,9 @@ def build(objects, back_names, opts):
         value, sigma = bake_probes(*probes.world(maps), opts["samples"], 1 + pass_index + 1000 * opts["seed"],
                                    probe_mat)
         dt = time.time() - t
-        for (i, kind, key), v, s in zip(probes.keys, value, sigma):
-            maps[i].store(kind, key, v, s)
+        ys, sys_ = (value @ LUMA).tolist(), (sigma @ LUMA).tolist()
+        for (i, kind, key), v, s, y, sy in zip(probes.keys, value, sigma, ys, sys_):
+            maps[i].store(kind, key, v, s, y, sy)
         total += len(probes)
         if not refining:
             passes.append({"points": len(probes), "missing": missing, "split": 0, "bake_s": round(dt, 2)})

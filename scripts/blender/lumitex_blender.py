@@ -23,6 +23,30 @@ NITS_PER_RADIANCE = WATTS_TO_LUMENS
 LUX_PER_DIFFUSE_BAKE = WATTS_TO_LUMENS * math.pi
 
 
+def cache_bytecode():
+    """Keeps the bytecode of the modules a script imports from here on in the
+    user's cache. Blender runs Python with sys.dont_write_bytecode set, and
+    Debian ships Blender's add-ons without compiled bytecode, so every run
+    compiled Blender's glTF exporter again (about 0.1 s of a 3.5 s export,
+    docs/BENCHMARKS.md) and this folder's modules. The folder is
+    $XDG_CACHE_HOME/lumitex/pycache (~/.cache when unset), or LUMITEX_PYCACHE;
+    LUMITEX_PYCACHE=off, or a folder that cannot be written, leaves Python as
+    Blender set it. Call it before the imports it should cover."""
+    where = os.environ.get("LUMITEX_PYCACHE", "")
+    if where == "off":
+        return
+    if not where:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        where = os.path.join(base, "lumitex", "pycache")
+    try:
+        os.makedirs(where, exist_ok=True)
+    except OSError:
+        return
+    if os.access(where, os.W_OK):
+        sys.pycache_prefix = where
+        sys.dont_write_bytecode = False
+
+
 def script_args(argv=None):
     """The arguments after Blender's '--'."""
     argv = sys.argv if argv is None else argv
