@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -271,7 +272,9 @@ static int kernel(const std::string& path, double tpm, int threads) {
   // The kernel alone: rasterize and evaluate the luminance of every texel.
   double best_bake = 1e30;
   uint64_t baked = 0;
-  for (int rep = 0; rep < 3; ++rep) {
+  const char* reps_env = std::getenv("LUMITEX_BENCH_REPS");  // more repetitions, for a profiler
+  const int reps = reps_env ? std::max(1, std::atoi(reps_env)) : 3;
+  for (int rep = 0; rep < reps; ++rep) {
     double t0 = now_s();
     tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
       bake_chart_values(s, surf, charts[i], BakeQuantity::Luminance, &texels[i]);
