@@ -8,11 +8,14 @@
 //       double-sided and emitting materials among them.
 //   lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]
 //       runs the pipeline up to packing at a fixed density, then times the bake
-//       kernel (rasterize + luminance) and the display mapping (tone map, sRGB,
-//       dither, gutters) over every chart, and prints texels per second.
+//       kernel (rasterize + luminance) as the export runs it (each thread's
+//       chart buffers reused), the same into buffers of every chart's own, and
+//       the display mapping (tone map, sRGB, dither, gutters) over every chart,
+//       and prints texels per second (LUMITEX_BENCH_REPS: repetitions, default 3).
 //   lumitex_bench png LEVEL REPEATS ATLAS.png...
 //       encodes atlases with lumitex's PNG writer at a libdeflate level and, in
 //       the same run, their unfiltered rows with zlib level 6; time and bytes.
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +29,7 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <zlib.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "exporter/pipeline.h"
@@ -268,20 +272,45 @@ static int kernel(const std::string& path, double tpm, int threads) {
   choose_densities(s, surf, ds, false, [](double) { return 0.0; }, charts, nullptr);
   PackSettings ps;
   PackResult pr = pack_charts(charts, ps);
-  std::vector<ChartTexels> texels(charts.size());
-  // The kernel alone: rasterize and evaluate the luminance of every texel.
-  double best_bake = 1e30;
-  uint64_t baked = 0;
+  // The kernel alone: rasterize and evaluate the luminance of every texel, as
+  // the export runs it (exporter/pipeline.cpp): each thread bakes chart after
+  // chart into one ChartTexels it keeps, so a small chart's texels stay in its
+  // cache. Best of LUMITEX_BENCH_REPS (default 3) repetitions.
   const char* reps_env = std::getenv("LUMITEX_BENCH_REPS");  // more repetitions, for a profiler
   const int reps = reps_env ? std::max(1, std::atoi(reps_env)) : 3;
+  tbb::enumerable_thread_specific<ChartTexels> scratch;
+  double best_bake = 1e30;
+  uint64_t baked = 0;
+  for (int rep = 0; rep < reps; ++rep) {
+    std::atomic<uint64_t> count{0};
+    double t0 = now_s();
+    tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
+      ChartTexels& tx = scratch.local();
+      bake_chart_values(s, surf, charts[i], BakeQuantity::Luminance, &tx);
+      count += tx.owned + tx.edge;
+    });
+    best_bake = std::min(best_bake, now_s() - t0);
+    baked = count;
+  }
+  // The same with every chart into buffers of its own, all kept (the kernel's
+  // figure before 2026-12-18: its writes go to memory, not to a cache), which
+  // the display mapping below reads.
+  std::vector<ChartTexels> texels(charts.size());
+  double best_separate = 1e30;
   for (int rep = 0; rep < reps; ++rep) {
     double t0 = now_s();
     tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
       bake_chart_values(s, surf, charts[i], BakeQuantity::Luminance, &texels[i]);
     });
-    best_bake = std::min(best_bake, now_s() - t0);
+    best_separate = std::min(best_separate, now_s() - t0);
   }
-  for (const ChartTexels& t : texels) baked += t.owned + t.edge;
+  uint64_t separate = 0;
+  for (const ChartTexels& t : texels) separate += t.owned + t.edge;
+  if (separate != baked) {
+    std::fprintf(stderr, "kernel: %llu texels baked into kept buffers, %llu into separate ones\n",
+                 (unsigned long long)baked, (unsigned long long)separate);
+    return 1;
+  }
   // The display mapping and gutters, into atlas-sized buffers.
   std::vector<std::vector<uint8_t>> atlases(pr.atlas_sizes.size());
   for (size_t a = 0; a < atlases.size(); ++a) atlases[a].assign(size_t(pr.atlas_sizes[a]) * pr.atlas_sizes[a] * 3, 0);
@@ -291,9 +320,10 @@ static int kernel(const std::string& path, double tpm, int threads) {
   });
   double map_s = now_s() - t1;
   std::printf("{\"triangles\": %zu, \"charts\": %zu, \"atlases\": %zu, \"texels\": %llu, \"bake_s\": %.4f, "
-              "\"bake_texels_per_s\": %.4g, \"map_s\": %.4f, \"map_texels_per_s\": %.4g, \"threads\": %d}\n",
+              "\"bake_texels_per_s\": %.4g, \"bake_separate_buffers_texels_per_s\": %.4g, \"map_s\": %.4f, "
+              "\"map_texels_per_s\": %.4g, \"threads\": %d}\n",
               s.triangle_count(), charts.size(), pr.atlas_sizes.size(), (unsigned long long)baked, best_bake,
-              baked / best_bake, map_s, baked / map_s, threads);
+              baked / best_bake, baked / best_separate, map_s, baked / map_s, threads);
   return 0;
 }
 
