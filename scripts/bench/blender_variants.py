@@ -29,9 +29,11 @@ import blender_e2e as e2e  # noqa: E402  (run, report_of, figures, REPO)
 
 
 def map_stats(gltf):
+    """The map's own seconds and points baked; NaN and 0 for an export that
+    does not record them (the uniform map before the adaptive one)."""
     with open(gltf) as f:
-        m = json.load(f)["asset"]["extras"]["lumitex"]["map"]
-    return m["seconds"], m["points_baked"]
+        m = json.load(f)["asset"].get("extras", {}).get("lumitex", {}).get("map")
+    return (m["seconds"], m["points_baked"]) if m else (float("nan"), 0)
 
 
 def main():
