@@ -297,17 +297,16 @@ def bake_apart(me, groups, slot_materials, doc, textures):
     if not groups:
         return {}, 0.0
     keys = sorted(groups)
-    polys = np.concatenate([np.asarray(groups[k], dtype=np.int64) for k in keys])
-    corners = (3 * polys[:, None] + np.arange(3)[None, :]).ravel()   # a triangle soup: corner = vertex = loop
+    corners, tris = lb.group_corners(me, groups, keys)
+    polys = corners[::3] // 3
+
     def per_corner(collection, attr, width):
         a = np.empty(len(collection) * width, dtype=np.float32)
         collection.foreach_get(attr, a)
         return a.reshape(-1, width)[corners]
-    pos = per_corner(me.vertices, "co", 3)
-    ends = np.cumsum([len(groups[k]) for k in keys])
-    uv, side = lb.apart_layout(np.split(pos.reshape(-1, 3, 3).astype(np.float64), ends[:-1]))
+    uv, side = lb.apart_layout(tris)
     img = lb.unbaked_image("lumitex_apart", side)
-    sm = lb.triangle_soup_mesh("lumitex_apart", pos)
+    sm = lb.triangle_soup_mesh("lumitex_apart", np.concatenate(tris))
     slot = np.empty(len(me.polygons), dtype=np.int32)
     me.polygons.foreach_get("material_index", slot)
     used = sorted(set(slot[polys].tolist()))
@@ -400,11 +399,7 @@ def main():
     if 'FINISHED' not in r:
         lb.fail(f"Cycles bake did not finish: {r}")
     lb.log(f"bake operator {bake_s:.2f} s")
-    images = []
-    for img in targets:
-        px = np.empty(img.size[0] * img.size[1] * 4, dtype=np.float32)
-        img.pixels.foreach_get(px)
-        images.append(px.reshape(img.size[1], img.size[0], 4))
+    images = [lb.image_pixels(img) for img in targets]
     groups = lb.charts_without_texels(me, sizes, images, [atlas for _, atlas in sorted(materials, key=materials.get)])
     apart, apart_s = bake_apart(me, groups, {v: k for k, v in materials.items()}, doc, textures)
     bake_s += apart_s

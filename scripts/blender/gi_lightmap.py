@@ -28,7 +28,6 @@ texels its triangles touch. Each atlas is written as BAKE_DIR/atlas_NN.pfm in ni
 export's tone mapping). BAKE_DIR/gi_lightmap.json records the timings.
 """
 import json
-import math
 import os
 import sys
 import time
@@ -106,11 +105,7 @@ def bake_apart(me, matrix, groups, sources):
     if not groups:
         return {}, 0.0
     keys = sorted(groups)
-    pos = np.empty(len(me.vertices) * 3, dtype=np.float32)
-    me.vertices.foreach_get("co", pos)
-    pos = pos.reshape(-1, 3).astype(np.float64)
-    tris = [np.stack([pos[[me.loops[li].vertex_index for li in me.polygons[i].loop_indices]] for i in groups[key]])
-            for key in keys]
+    _, tris = lb.group_corners(me, groups, keys)
     uv, side = lb.apart_layout(tris)
     sm = lb.triangle_soup_mesh("lumitex_apart", np.concatenate([t.reshape(-1, 3) for t in tris]))
     sm.update(calc_edges=True)
@@ -215,13 +210,10 @@ def main():
     if 'FINISHED' not in r:
         lb.fail(f"Cycles bake did not finish: {r}")
     lb.log(f"bake operator {bake_s:.2f} s")
-    images = []
-    for a, img in enumerate(targets):
-        px = np.empty(img.size[0] * img.size[1] * 4, dtype=np.float32)
-        img.pixels.foreach_get(px)
+    images = [lb.image_pixels(img) for img in targets]
+    for a, px in enumerate(images):
         if not np.isfinite(px).all():
             lb.fail(f"Cycles baked a non-finite texel into atlas {a}")
-        images.append(px.reshape(img.size[1], img.size[0], 4))
     groups = lb.charts_without_texels(me, sizes, images)
     apart, apart_s = bake_apart(me, target.matrix_world.copy(), groups, sources)
     bake_s += apart_s

@@ -313,6 +313,28 @@ def charts_without_texels(me, sizes, images, slot_atlas=None):
     return groups
 
 
+def image_pixels(img):
+    """An image's pixels as float32 [height, width, 4], rows from the bottom."""
+    import numpy as np
+    px = np.empty(img.size[0] * img.size[1] * 4, dtype=np.float32)
+    img.pixels.foreach_get(px)
+    return px.reshape(img.size[1], img.size[0], 4)
+
+
+def group_corners(me, groups, keys):
+    """For a triangle-soup mesh (triangle_soup_mesh: corner = vertex = loop),
+    the corner indices of the groups' triangles in `keys` order, and each
+    group's positions [t, 3, 3] (float64), as apart_layout takes them."""
+    import numpy as np
+    polys = np.concatenate([np.asarray(groups[k], dtype=np.int64) for k in keys])
+    corners = (3 * polys[:, None] + np.arange(3)[None, :]).ravel()
+    pos = np.empty(len(me.vertices) * 3, dtype=np.float32)
+    me.vertices.foreach_get("co", pos)
+    tri = pos.reshape(-1, 3)[corners].astype(np.float64).reshape(-1, 3, 3)
+    ends = np.cumsum([len(groups[k]) for k in keys])
+    return corners, np.split(tri, ends[:-1])
+
+
 def apart_layout(tris):
     """Scratch-image uv for groups of triangles baked apart: group k (tris[k],
     [t, 3, 3] positions) laid flat in its first triangle's plane into cell k of
@@ -342,12 +364,8 @@ def apart_means(img, keys):
     """{key: mean rgb of the baked texels of cell k} from a scratch image baked
     on apart_layout's uv (keys in the layout's order); a cell the bake left
     empty is left out."""
-    import numpy as np
-    side = img.size[0]
-    per_row = side // APART_CELL
-    px = np.empty(side * side * 4, dtype=np.float32)
-    img.pixels.foreach_get(px)
-    px = px.reshape(side, side, 4)[:, :, :3]
+    per_row = img.size[0] // APART_CELL
+    px = image_pixels(img)[:, :, :3]
     out = {}
     for k, key in enumerate(keys):
         x0, y0 = (k % per_row) * APART_CELL, (k // per_row) * APART_CELL
