@@ -125,13 +125,15 @@ void choose_densities(const Scene& scene, const Surface& surface, const DensityS
         glm::dvec3 p[3];
         triangle_positions(scene, surface.triangles[t], p);
         double a = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
-        double d = std::min(std::max({n.texture, n.detail, st.min_texels_per_metre}), st.max_texels_per_metre);
+        double d = std::min(std::max({st.texture_oversampling * n.texture, n.detail, st.min_texels_per_metre}),
+                            st.max_texels_per_metre);
         own_cost += a * d * d;
         area += a;
       }
       c.texture_texels_per_metre = tex;
       c.detail_texels_per_metre = detail;
-      c.wanted_texels_per_metre = std::max({st.scale * std::max(tex, detail), st.min_texels_per_metre, 1e-9});
+      c.wanted_texels_per_metre =
+          std::max({st.scale * std::max(st.texture_oversampling * tex, detail), st.min_texels_per_metre, 1e-9});
       // Resolution where the detail is: a generated chart whose need is
       // concentrated in part of it (a light's spot edge on a large floor) is split
       // in two and each half judged again, while that saves at least half the

@@ -31,6 +31,11 @@ struct DensitySettings {
   double max_texels_per_metre = 1000.0;  // --max-texels-per-metre: upper bound (1 mm texels)
   double tolerance = 2.0 / 255.0;        // --detail-tolerance, in display units (sRGB-encoded [0,1])
   double scale = 1.0;                    // --density-scale: multiplies what the scene needs (trade-off sweeps)
+  // --texture-oversampling: textured charts get this many times their ordinary
+  // textures' own density. At 1 the atlas grid resamples the texture at its own
+  // rate with an arbitrary phase, and the viewer's bilinear filter samples that
+  // again: the finest detail (a tiled ceiling's grout lines) loses contrast.
+  double texture_oversampling = 1.25;
   int atlas_size = 2048;
   int rect_overhead = 4;  // texels a chart's atlas rectangle adds to its extent at most (pack.h, max_rect_overhead)
 };

@@ -42,6 +42,7 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
       {"wanted", {{"min", r.wanted_density.min}, {"median", r.wanted_density.median}, {"max", r.wanted_density.max}}},
       {"bounds", {{"min", st.density.min_texels_per_metre}, {"max", st.density.max_texels_per_metre}}},
       {"detail_tolerance_display_units", st.density.tolerance},
+      {"texture_oversampling", st.density.texture_oversampling},
       {"clamped_to_maximum", r.clamped_to_maximum},
       {"clamped_to_atlas", r.clamped_to_atlas}};
   ordered_json atl = ordered_json::array();

@@ -49,6 +49,8 @@ TEST(Cli, UsageErrors) {
   expect_usage_error({"export", "in.gltf", "-o", "out", "--tonemap", "filmic"}, "--tonemap takes");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--gutter"}, "--gutter needs a value");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--mip-levels", "15"}, "--mip-levels");
+  expect_usage_error({"export", "in.gltf", "-o", "out", "--texture-oversampling", "0.5"},
+                     "--texture-oversampling takes a number in [1, 4]");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--atlas-size", "64", "--gutter", "30"}, "leave no room");
   expect_usage_error({"export", "in.gltf", "-o", "out", "--quiet=yes"}, "takes no value");
   // Options that contradict each other.

@@ -67,11 +67,20 @@ TEST(Density, NeverBelowTheTexture) {
   s.textures.push_back(t);
   s.materials[0].color_texture = 0;
   for (const glm::dvec3& p : s.primitives[0].positions_m) s.primitives[0].uv0.push_back(glm::vec2(p.x, p.y));
-  auto charts = densities(s, DensitySettings());
+  DensitySettings own;
+  own.texture_oversampling = 1.0;
+  auto charts = densities(s, own);
   ASSERT_EQ(charts.size(), 1u);
   EXPECT_NEAR(charts[0].texture_texels_per_metre, 256.0, 1e-6);
   EXPECT_GE(charts[0].texels_per_metre, 256.0);
   EXPECT_EQ(charts[0].width_px, 512);
+  // By default a texture is sampled 1.25 times as finely as its own texels, so
+  // the atlas's resampling does not blur its finest detail.
+  charts = densities(s, DensitySettings());
+  ASSERT_EQ(charts.size(), 1u);
+  EXPECT_NEAR(charts[0].texture_texels_per_metre, 256.0, 1e-6);
+  EXPECT_NEAR(charts[0].texels_per_metre, 320.0, 1e-6);
+  EXPECT_EQ(charts[0].width_px, 640);
 }
 
 TEST(Density, GradientsNeedTexelsAndTighterToleranceMeansMore) {
