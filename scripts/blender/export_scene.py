@@ -473,3 +473,4 @@ if __name__ == "__main__":
         import traceback
         traceback.print_exc()
         lb.fail("%s: %s" % (type(e).__name__, e))
+    lb.end_process(0)   # everything is written: Blender's teardown would only free memory

@@ -53,11 +53,32 @@ def script_args(argv=None):
     return argv[argv.index("--") + 1:] if "--" in argv else []
 
 
+def end_process(code=0):
+    """Ends Blender now, with `code`, once what the script wrote is out: its
+    streams flushed and Blender's own temporary folder for this session removed
+    (Blender's exit would remove it). Skips Blender's teardown, which frees the
+    whole scene, the Cycles session and Python one object at a time: 0.15 s of
+    a 3.2 s export of spot_room (docs/BENCHMARKS.md). Files the script wrote are
+    closed by then (every write here goes through `with`)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        import bpy
+        import shutil
+        import tempfile
+        tmp = os.path.normpath(bpy.app.tempdir or "")
+        if os.path.basename(tmp).startswith("blender_") and \
+                os.path.dirname(tmp) == os.path.normpath(tempfile.gettempdir()):
+            shutil.rmtree(tmp, ignore_errors=True)
+    except Exception:  # outside Blender, or no session folder: nothing to remove
+        pass
+    os._exit(code)
+
+
 def fail(message, code=1):
     """A clear error and a non-zero exit, which `blender -b` passes on."""
     sys.stderr.write("lumitex-blender: error: %s\n" % message)
-    sys.stderr.flush()
-    os._exit(code)
+    end_process(code)
 
 
 def log(message):
