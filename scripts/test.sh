@@ -40,6 +40,15 @@ if ! command -v blender >/dev/null; then
   [ $updated = 1 ] || $sudo apt-get update -qq
   $sudo apt-get install -y -qq blender >&2
 fi
+# Debian's blender ships its own scripts without bytecode and Blender never
+# writes any, so every start compiled them again (0.43 s of 1.24 s): compiled
+# once here, with Blender's Python (docs/BLENDER.md).
+blender_scripts=/usr/share/blender/scripts
+if [ -d "$blender_scripts/startup/bl_ui" ] && [ ! -d "$blender_scripts/startup/bl_ui/__pycache__" ]; then
+  echo "test: compiling Blender's own scripts once (scripts/blender/compile_blender_scripts.py)" >&2
+  $sudo blender -b --factory-startup -P scripts/blender/compile_blender_scripts.py >/dev/null ||
+    echo "test: could not compile them; Blender compiles them at every start" >&2
+fi
 # Configured after the tools are in place: CMake registers the Blender tests
 # only where it finds blender.
 scripts/setup.sh --clean
