@@ -7,7 +7,11 @@ its standard error, per colour channel (lux)."""
 import numpy as np
 
 FILTER_SIGMAS = 3.0   # neighbours within this many standard errors of the difference are the same light
-FILTER_PASSES = 2
+FILTER_PASSES = 2     # passes every value group takes part in
+FILTER_MORE_PASSES = 2   # passes more for the value groups still noisy after those
+STILL_NOISY = 0.03    # relative standard error (of the luminance) above which a value group is
+                      # still noisy: about 1.5 display levels in the mid-tones
+LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def neighbour_pairs(faces):
@@ -44,17 +48,28 @@ def filter_within_noise(value, error, i, j):
     """Filters the map on the surface within its noise, so real edges stay: each
     value group (a vertex on one plane) averages with its neighbours (i, j) whose
     values differ by at most FILTER_SIGMAS standard errors of the difference in
-    every channel, FILTER_PASSES times. A difference beyond the noise (a shadow
-    edge, a spot's rim) keeps the two sides apart; where nothing is noisy (a
-    noiseless direct light: standard error 0) nothing changes. The standard error
-    is divided by the square root of the number of values averaged, which holds for
-    the first pass; after it neighbours share values, so the second pass's
-    reduction is optimistic (lumitex then counts somewhat more as detail, the safe
-    direction)."""
+    every channel, FILTER_PASSES times, then FILTER_MORE_PASSES times more where
+    its standard error is still above STILL_NOISY of its value. A difference
+    beyond the noise (a shadow edge, a spot's rim) keeps the two sides apart;
+    where nothing is noisy (a noiseless direct light: standard error 0) nothing
+    changes. The standard error is divided by the square root of the number of
+    values averaged, which holds for the first pass; after it neighbours share
+    values, so the later passes' reduction is optimistic (lumitex then counts
+    somewhat more as detail, the safe direction), and the shrinking error makes
+    each pass stricter than the one before.
+    The extra passes go only where the noise still shows: on furnished_room (lit
+    by an emitter and a light behind a shield; 10-17 % standard error a probe)
+    they took the image error over 11 x 11 pixels from 2.51 to 2.26 levels, while
+    four passes everywhere cost spot_room's quiet map (4-8 %) 1.26 -> 1.32
+    (docs/BENCHMARKS.md)."""
     if len(i) == 0:
         return value, error
-    for _ in range(FILTER_PASSES):
+    for k in range(FILTER_PASSES + FILTER_MORE_PASSES):
         same = np.all(np.abs(value[i] - value[j]) <= FILTER_SIGMAS * np.sqrt(error[i] ** 2 + error[j] ** 2), axis=1)
+        if k >= FILTER_PASSES:
+            same &= ((error @ LUMA) > STILL_NOISY * (value @ LUMA))[i]
+            if not same.any():
+                break
         total = value.copy()
         count = np.ones(len(value))
         np.add.at(total, i[same], value[j[same]])

@@ -60,15 +60,34 @@ class MapFilter(unittest.TestCase):
         before, after, err = self.filtered(truth, np.full(N * N, 0.2))
         inner = (self.x > 2) & (self.x < N - 3) & (self.y > 2) & (self.y < N - 3)
         ratio = np.std(before[inner] - 200.0) / np.std(after[inner] - 200.0)
-        # Two passes over ~7 neighbours: measured 3.7x here; 2x is the floor.
+        # Two passes over ~7 neighbours, then two more where the noise still
+        # shows (here everywhere: 20 % / 3.7 is above 3 %): measured 3.96x here
+        # (3.72x after the first two); 2x is the floor.
         self.assertGreater(ratio, 2.0)
         self.assertLess(abs(after[inner].mean() - 200.0), 2.0)
-        # The error it reports shrank too: 0.52x the true one here (the second
-        # pass's reduction is optimistic, map_filter.filter_within_noise). A
+        # The error it reports shrank too: 0.47x the true one here (the later
+        # passes' reduction is optimistic, map_filter.filter_within_noise). A
         # probe's own two-degree-of-freedom errors alone would give 0.42x.
         true_err = np.std(after[inner] - 200.0)
         self.assertLess(np.median(err[inner]), 2.0 * true_err)
-        self.assertGreater(np.median(err[inner]), 0.47 * true_err)
+        self.assertGreater(np.median(err[inner]), 0.44 * true_err)
+
+    def test_more_passes_only_where_the_noise_still_shows(self):
+        truth = np.full(N * N, 200.0)
+        inner = (self.x > 2) & (self.x < N - 3) & (self.y > 2) & (self.y < N - 3)
+        more = map_filter.FILTER_MORE_PASSES
+        try:
+            map_filter.FILTER_MORE_PASSES = 0
+            noisy_two = self.filtered(truth, np.full(N * N, 0.2))[1]
+            quiet_two = self.filtered(truth, np.full(N * N, 0.02))[1]
+        finally:
+            map_filter.FILTER_MORE_PASSES = more
+        noisy = self.filtered(truth, np.full(N * N, 0.2))[1]
+        quiet = self.filtered(truth, np.full(N * N, 0.02))[1]
+        # 20 % a probe is still 5 % after two passes: smoothed further.
+        self.assertLess(np.std(noisy[inner] - 200.0), 0.97 * np.std(noisy_two[inner] - 200.0))
+        # 2 % is 0.5 % after two passes, under STILL_NOISY: left as it was.
+        np.testing.assert_array_equal(quiet, quiet_two)
 
     def test_a_directly_lit_peak_keeps_its_height(self):
         # A spot 20 cm wide on a wall lit at 200 lux: the spot's own noise (2 %)
