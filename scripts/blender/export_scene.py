@@ -247,15 +247,25 @@ def mean_illuminance(ob, key_of, got, totals):
     """Adds each material's area and area x mean illuminance (luminance, lux) of
     one side to totals[material name] = [area, sum]."""
     me = ob.data
-    for poly in me.polygons:
-        y = sum(sum(c * w for c, w in zip(got[key_of[li]][0], LUMA))
-                for li in range(poly.loop_start, poly.loop_start + poly.loop_total)) / poly.loop_total
-        name = ""
-        if poly.material_index < len(ob.material_slots) and ob.material_slots[poly.material_index].material:
-            name = ob.material_slots[poly.material_index].material.name
-        t = totals.setdefault(name, [0.0, 0.0])
-        t[0] += poly.area
-        t[1] += poly.area * y
+    n = len(me.polygons)
+    if n == 0:
+        return
+    area = np.empty(n)
+    me.polygons.foreach_get("area", area)
+    start = np.empty(n, dtype=np.int64)
+    me.polygons.foreach_get("loop_start", start)
+    count = np.empty(n, dtype=np.int64)
+    me.polygons.foreach_get("loop_total", count)
+    material = np.empty(n, dtype=np.int64)
+    me.polygons.foreach_get("material_index", material)
+    y_of = {k: float(np.dot(got[k][0], LUMA)) for k in got}
+    y = np.add.reduceat(np.array([y_of[k] for k in key_of]), start) / count
+    names = [slot.material.name if slot.material else "" for slot in ob.material_slots]
+    for m in np.unique(material):
+        sel = material == m
+        t = totals.setdefault(names[m] if m < len(names) else "", [0.0, 0.0])
+        t[0] += float(area[sel].sum())
+        t[1] += float((area[sel] * y[sel]).sum())
 
 
 def back_lit_materials(front, back):

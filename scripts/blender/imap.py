@@ -252,6 +252,7 @@ class ObjectMap:
         self.probes_baked = 0
         self.splits = 0
         self.lum = None                     # luminances(), until the mesh or its values change
+        self.corners = None                 # compute_luminances' table of corners, until the next split
 
     def nk(self, f):
         """nkey(f), kept until the mesh is split (a split changes the faces, and
@@ -466,20 +467,29 @@ class ObjectMap:
         return self.lum
 
     def compute_luminances(self):
-        values, area, albedo = [], [], []
-        for f in self.bm.faces:
-            nk = self.nk(f)
-            a = f.calc_area() / 3.0
-            k = self.face_albedo(f)
-            for v in f.verts:
-                got = self.known.get((1, self.vk[v.index], nk))
-                if got is not None:
-                    values.append(got[0])
+        if self.corners is None:    # each front corner's key, a third of its face's area, its albedo
+            keys, area, albedo = [], [], []
+            for f in self.bm.faces:
+                nk = self.nk(f)
+                a = f.calc_area() / 3.0
+                k = self.face_albedo(f)
+                for v in f.verts:
+                    keys.append((1, self.vk[v.index], nk))
                     area.append(a)
                     albedo.append(k)
-        if not values:
+            self.corners = (keys, np.asarray(area), np.asarray(albedo))
+        keys, area, albedo = self.corners
+        known = self.known
+        have, ys = [], []
+        for n, key in enumerate(keys):
+            got = known.get(key)
+            if got is not None:
+                have.append(n)
+                ys.append(got[2])  # the value's luminance, kept with it (entry)
+        if not ys:
             return np.zeros(0), np.zeros(0)
-        return np.asarray(albedo) * (np.asarray(values).reshape(-1, 3) @ LUMA) / math.pi, np.asarray(area)
+        have = np.asarray(have, dtype=np.int64)
+        return albedo[have] * np.asarray(ys) / math.pi, area[have]
 
     def disagreement(self, tone, f, measured, corners, weight):
         """The display levels by which a baked value differs from the value
@@ -564,6 +574,7 @@ class ObjectMap:
         self.unbaked = {f for f in self.unbaked if f.is_valid}
         self.unbaked.update(f for v in new_verts for f in v.link_faces)
         self.lum = None
+        self.corners = None
         edges_next = {}     # insertion-ordered: the same probes in the same order every run
         for v in new_verts:
             for f in v.link_faces:
