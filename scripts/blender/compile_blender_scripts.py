@@ -7,7 +7,7 @@ reads them instead of compiling them again.
 Why: Debian's blender package ships its scripts without bytecode (Debian's
 Python packages get theirs compiled at install time; this one does not), and
 Blender never writes any (it runs Python with sys.dont_write_bytecode), so each
-start compiled some 1,400 modules' worth of its startup scripts again: 0.43 s of
+start compiled the 144 of them it imports (2.8 MB of source) again: 0.43 s of
 a 1.24 s `blender -b scene.blend` on a 2-core EPYC VM, and Blender starts once an
 export and several times a test (docs/BENCHMARKS.md). The .pyc files go into the
 __pycache__ folders beside the scripts, where Python looks first; Python checks

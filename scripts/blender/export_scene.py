@@ -239,7 +239,6 @@ def store_map(ob, name, key_of, got):
     return float(rgb.max()) if len(rgb) else 0.0, median_rel
 
 
-LUMA = (0.2126, 0.7152, 0.0722)
 BACK_LIT_SHARE = 0.005   # a back side this much dimmer than the scene's front sides on average is unlit
 
 
@@ -258,8 +257,7 @@ def mean_illuminance(ob, key_of, got, totals):
     me.polygons.foreach_get("loop_total", count)
     material = np.empty(n, dtype=np.int64)
     me.polygons.foreach_get("material_index", material)
-    y_of = {k: float(np.dot(got[k][0], LUMA)) for k in got}
-    y = np.add.reduceat(np.array([y_of[k] for k in key_of]), start) / count
+    y = np.add.reduceat(np.array([got[k][2] for k in key_of]), start) / count  # entries keep their luminance
     names = [slot.material.name if slot.material else "" for slot in ob.material_slots]
     for m in np.unique(material):
         sel = material == m

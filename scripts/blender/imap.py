@@ -49,11 +49,11 @@ import bmesh
 import numpy as np
 
 import lumitex_blender as lb
+from map_filter import LUMA  # noqa: F401  (Rec. 709 luminance weights, one definition)
 
 PROBE_OFFSET = 2e-5     # metres above the surface (at least 100 float32 steps of the coordinates)
 PROBE_SIZE = 2e-5       # metres: the probe triangle's legs
 NOISE_SIGMAS = 3.0      # a difference within this many standard errors is noise
-LUMA = np.array([0.2126, 0.7152, 0.0722])
 _F32 = struct.Struct("f")
 
 

@@ -11,7 +11,7 @@ FILTER_PASSES = 2     # passes every value group takes part in
 FILTER_MORE_PASSES = 2   # passes more for the value groups still noisy after those
 STILL_NOISY = 0.03    # relative standard error (of the luminance) above which a value group is
                       # still noisy: about 1.5 display levels in the mid-tones
-LUMA = np.array([0.2126, 0.7152, 0.0722])
+LUMA = np.array([0.2126, 0.7152, 0.0722])   # Rec. 709 luminance weights (imap.py uses these too)
 
 
 def neighbour_pairs(faces):
@@ -60,7 +60,7 @@ def filter_within_noise(value, error, i, j):
     The extra passes go only where the noise still shows: on furnished_room (lit
     by an emitter and a light behind a shield; 10-17 % standard error a probe)
     they took the image error over 11 x 11 pixels from 2.51 to 2.26 levels, while
-    four passes everywhere cost spot_room's quiet map (4-8 %) 1.26 -> 1.32
+    four passes everywhere cost spot_room's quiet map (4-8 %) 1.26 -> 1.34
     (docs/BENCHMARKS.md)."""
     if len(i) == 0:
         return value, error
