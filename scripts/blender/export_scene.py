@@ -201,7 +201,7 @@ def backs_to_bake(scene, objects):
     return needed, skipped
 
 
-def store_map(ob, name, key_of, got):
+def store_map(ob, name, key_of, got, direct=None):
     """Stores one side's baked values as a FLOAT_VECTOR corner attribute in lux,
     and their Monte-Carlo standard error as `name`_SIGMA.
 
@@ -211,7 +211,8 @@ def store_map(ob, name, key_of, got):
     corners of a probe are independent estimates). One probe's error has two
     degrees of freedom, so its variance is averaged with its neighbours' on the
     same plane (local_noise). The map is then filtered within that noise
-    (map_filter.py), and lumitex's density rule counts no difference within
+    (map_filter.py; with `direct`, each group's direct light baked apart, the
+    direct and the indirect light each within its own), and lumitex's density rule counts no difference within
     3 standard errors as detail (docs/USAGE.md). Returns (largest value, median
     relative standard error or None)."""
     me = ob.data
@@ -225,8 +226,13 @@ def store_map(ob, name, key_of, got):
     i, j = map_filter.neighbour_pairs(
         [index[key_of[li]] for li in range(poly.loop_start, poly.loop_start + poly.loop_total)]
         for poly in me.polygons)
-    error = map_filter.local_noise(own, i, j)
-    value, error = map_filter.filter_within_noise(value, error, i, j)
+    if direct is not None and all(direct[k] is not None for k in keys):
+        d = np.array([direct[k][0] for k in keys], dtype=np.float64).reshape(-1, 3)
+        d_own = np.array([direct[k][1] for k in keys], dtype=np.float64).reshape(-1, 3)
+        value, error = map_filter.filter_direct_and_indirect(value, own, d, d_own, i, j)
+    else:
+        error = map_filter.local_noise(own, i, j)
+        value, error = map_filter.filter_within_noise(value, error, i, j)
     g = np.array([index[k] for k in key_of], dtype=np.int64)
     rgb = value[g].ravel()
     err = error[g].ravel()
@@ -438,12 +444,12 @@ def main():
         ob = om.ob
         triangles = len(om.bm.faces)
         total += triangles
-        key_of, per_side = imap.finish(om)
+        key_of, per_side, direct = imap.finish(om)
         mean_illuminance(ob, key_of, per_side[1], front_totals)
-        front = store_map(ob, "ILLUMINANCE_FRONT", key_of, per_side[1])
+        front = store_map(ob, "ILLUMINANCE_FRONT", key_of, per_side[1], direct[1])
         back = (0.0, None)
         if -1 in per_side:
-            back = store_map(ob, "ILLUMINANCE_BACK", key_of, per_side[-1])
+            back = store_map(ob, "ILLUMINANCE_BACK", key_of, per_side[-1], direct[-1])
             mean_illuminance(ob, key_of, per_side[-1], back_totals)
         stored[ob.name] = (triangles, front, back)
     for name, (triangles, front, back) in stored.items():

@@ -38,7 +38,8 @@ past max_points (then only the missing vertex values are baked).
 Then, optionally, more samples where the noise shows (reduce_noise, --noise-target),
 and every probe is pooled into the vertex values (ObjectMap.pool): the least-squares
 fit of the piecewise-linear map to the vertices, the unsplit edges' midpoints and
-the centroids.
+the centroids. Last, on the objects whose map is still noisy, the direct light
+alone is baked at the vertices (bake_direct), for the filter (map_filter.py).
 """
 import math
 import struct
@@ -98,13 +99,14 @@ class Probes:
         return co, nrm * side, tri
 
 
-def bake_probes(points, normals, faces, samples, seed, material):
+def bake_probes(points, normals, faces, samples, seed, material, max_bounces=None):
     """Bakes the illuminance (lux) at each point, on the side its normal faces.
     The probe's corners lie inside the point's triangle (each PROBE_SIZE from the
     point towards the middle of the triangle's corner and centre): a probe at a
     vertex or on an edge would otherwise reach past the neighbouring face's
     plane (at a box's edge, into the box, or out of it) and rays starting on that
-    plane can slip through it. Returns (value[n, 3], standard error[n, 3])."""
+    plane can slip through it. `max_bounces` 0 bakes the direct light alone.
+    Returns (value[n, 3], standard error[n, 3])."""
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     nrm = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
     nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-30)
@@ -141,9 +143,11 @@ def bake_probes(points, normals, faces, samples, seed, material):
     ca = me.color_attributes.new("lumitex_bake", 'FLOAT_COLOR', 'CORNER')
     me.color_attributes.active_color = ca
     scene = bpy.context.scene
-    old_samples, old_seed = scene.cycles.samples, scene.cycles.seed
+    old_samples, old_seed, old_bounces = scene.cycles.samples, scene.cycles.seed, scene.cycles.max_bounces
     scene.cycles.samples = max(1, int(math.ceil(samples / 3.0)))
     scene.cycles.seed = seed
+    if max_bounces is not None:
+        scene.cycles.max_bounces = max_bounces
     try:
         bpy.ops.object.select_all(action='DESELECT')
         ob.select_set(True)
@@ -155,7 +159,7 @@ def bake_probes(points, normals, faces, samples, seed, material):
         rgba = np.empty(3 * n * 4, dtype=np.float32)
         ca.data.foreach_get("color", rgba)
     finally:
-        scene.cycles.samples, scene.cycles.seed = old_samples, old_seed
+        scene.cycles.samples, scene.cycles.seed, scene.cycles.max_bounces = old_samples, old_seed, old_bounces
         bpy.data.objects.remove(ob)
         bpy.data.meshes.remove(me)
     corners = rgba.reshape(n, 3, 4)[:, :, :3].astype(np.float64) * lb.LUX_PER_DIFFUSE_BAKE
@@ -250,6 +254,7 @@ class ObjectMap:
         self.cand_faces = list(self.bm.faces)
         self.unbaked = set(self.bm.faces)   # faces that may have corners with no value yet
         self.probes_baked = 0
+        self.direct = {}                    # (side, vkey, nkey) -> (value, sigma) of the direct light alone
         self.splits = 0
         self.lum = None                     # luminances(), until the mesh or its values change
         self.corners = None                 # compute_luminances' table of corners, until the next split
@@ -369,6 +374,16 @@ class ObjectMap:
             for v in f.verts:
                 for s in self.sides:
                     out.add((s, self.vk[v.index], nk))
+        return out
+
+    def key_points(self):
+        """{(vertex, normal) key: (albedo / pi, a face, the vertex)}: where to put
+        a probe for each value group of the refined mesh."""
+        out = {}
+        for f in self.bm.faces:
+            nk = self.nk(f)
+            for v in f.verts:
+                out[(self.vk[v.index], nk)] = (self.face_albedo(f) / math.pi, f, v)
         return out
 
     def add_samples(self, key, value, sigma, weight):
@@ -701,8 +716,10 @@ def build(objects, back_names, opts):
         gains += om.pool(apply=True).values()
     median_gain = float(np.median(gains)) if gains else 1.0
     lb.log("probes pooled: the median vertex now stands on %.2fx its own samples" % median_gain)
+    direct = bake_direct(maps, opts, probe_mat, len(passes) + 2 + 1000 * opts["seed"])
+    total += direct["points"]
     bpy.data.materials.remove(probe_mat)
-    stats = {"passes": passes, "noise_passes": noise["passes"], "points_baked": total,
+    stats = {"passes": passes, "noise_passes": noise["passes"], "direct": direct, "points_baked": total,
              "median_pooling_gain": round(median_gain, 3),
              "seconds": round(time.time() - t0, 2),
              "objects": {om.ob.name: {"triangles": len(om.bm.faces), "points_baked": om.probes_baked,
@@ -730,11 +747,7 @@ def reduce_noise(maps, opts, material, seed):
     wanted = {f: Probes() for f in NOISE_FACTORS}
     for i, om in enumerate(maps):
         gain = om.pool(apply=False)
-        k_of = {}
-        for f in om.bm.faces:
-            nk = om.nk(f)
-            for v in f.verts:
-                k_of[(om.vk[v.index], nk)] = (om.face_albedo(f) / math.pi, f, v)
+        k_of = om.key_points()
         for key in sorted(om.used_keys()):
             _, _, y, sy = om.known[key]
             k, f, v = k_of[key[1:]]
@@ -762,6 +775,53 @@ def reduce_noise(maps, opts, material, seed):
     return done
 
 
+DIRECT_SAMPLES = 1.0        # the direct light's samples, in multiples of --samples
+DIRECT_WHERE_NOISE = 0.10   # an object's side whose median relative standard error (luminance, after
+                            # pooling) is above this gets the direct light baked apart
+
+
+def bake_direct(maps, opts, material, seed):
+    """The direct light alone (Cycles with no bounce: the lights and emitters
+    seen from the point) at every value group of the objects' sides whose map
+    is still noisy, so that export_scene.py filters the indirect light, where
+    the noise is, apart from the direct light, where the sharp features are
+    (map_filter.filter_direct_and_indirect). On furnished_room at 128 samples
+    the direct light's two seeds differ by 0.7 % at the median point where the
+    whole bake's differ by 29 %, and a sample costs 0.3x the whole bake's.
+    Measured there (image error over 11 x 11 pixels): 2.26 without, 2.02 with
+    the direct light at 1x --samples, 1.93 at 2x and 4x, 2.41 at 0.25x.
+    spot_room's map (4-8.5 % an object) would gain 1.28 -> 1.24 for a direct
+    bake of all its values, so quiet objects are left out. Returns what it
+    baked."""
+    probes = Probes()
+    names = []
+    for i, om in enumerate(maps):
+        k_of = om.key_points()
+        keys = sorted(om.used_keys())
+        for side in om.sides:
+            rel = [om.known[k][3] / om.known[k][2] for k in keys if k[0] == side and om.known[k][2] > 0]
+            if not rel or float(np.median(rel)) <= DIRECT_WHERE_NOISE:
+                continue
+            names.append("%s%s (%.0f %%)" % (om.ob.name, "" if side == 1 else " back", 100 * float(np.median(rel))))
+            for key in keys:
+                if key[0] == side:
+                    _, f, v = k_of[key[1:]]
+                    probes.add((i, key), i, v.co, f, side)
+    if len(probes) == 0:
+        lb.log("direct light: not baked apart (no object's map has a median standard error above %g %%)"
+               % (100 * DIRECT_WHERE_NOISE))
+        return {"points": 0, "samples": 0, "bake_s": 0.0}
+    samples = max(3, int(round(opts["samples"] * DIRECT_SAMPLES)))
+    t = time.time()
+    value, sigma = bake_probes(*probes.world(maps), samples, seed, material, max_bounces=0)
+    dt = time.time() - t
+    for (i, key), v, s in zip(probes.keys, value, sigma):
+        maps[i].direct[key] = (v, s)
+    lb.log("direct light: %d vertex values baked with no bounce, %d samples, in %.1f s, on the noisiest maps "
+           "(median standard error): %s" % (len(probes), samples, dt, ", ".join(names)))
+    return {"points": len(probes), "samples": samples, "bake_s": round(dt, 2), "objects": names}
+
+
 def finish(om):
     """Writes the refined mesh into the object (flat faces: a corner's
     illuminance belongs to the face it is on) and returns, per corner, its key
@@ -773,17 +833,19 @@ def finish(om):
         nk = om.nk(f)
         for v in f.verts:
             key_of.append((om.vk[v.index], nk))
-    per_side = {}
+    per_side, direct = {}, {}
     for s in om.sides:
-        got = {}
+        got, d = {}, {}
         for k in key_of:
             if k not in got:
                 x = om.known.get((s,) + k)
                 if x is None:
                     lb.fail("internal error: object %s has a corner with no baked value" % om.ob.name)
                 got[k] = x
+                d[k] = om.direct.get((s,) + k)
         per_side[s] = got
+        direct[s] = d
     om.bm.to_mesh(om.ob.data)
     om.ob.data.update()
     om.bm.free()
-    return key_of, per_side
+    return key_of, per_side, direct

@@ -111,6 +111,39 @@ class MapFilter(unittest.TestCase):
         self.assertLess(abs(after[lit].mean() - 200.0), 4.0)
         self.assertLess(abs(after[dark].mean() - 20.0), 0.4)
 
+    def test_the_indirect_light_filtered_apart_from_the_direct(self):
+        # A spot lit directly (a cone to 2,000 lux, 1 % noise: a no-bounce bake)
+        # on a wall lit indirectly at 200 lux (20 % noise a probe). Filtering the
+        # whole light, the spot's slopes differ by more than the noise from one
+        # vertex to the next, so the indirect light's noise stays on them;
+        # filtering the indirect light (the whole bake minus the direct one)
+        # apart from the direct light smooths it there too, and the spot keeps
+        # its height. Measured over five seeds: the error on the spot's slopes
+        # 0.30-0.36x the whole light's filter's, over the map 0.48-0.52x.
+        rng = np.random.default_rng(3)
+        r = np.sqrt((self.x - 40) ** 2 + (self.y - 40) ** 2)
+        direct_truth = 2000.0 * np.clip(1.0 - r / 15.0, 0.0, None)
+        indirect_truth = np.full(N * N, 200.0)
+        t = lambda a: np.repeat(a[:, None], 3, axis=1)
+        d, d_own = noisy(t(direct_truth), np.full((N * N, 3), 0.01), rng)
+        ind, ind_own = noisy(t(indirect_truth), np.full((N * N, 3), 0.2), rng)
+        value, own = d + ind, np.sqrt(d_own ** 2 + ind_own ** 2)   # the whole bake
+        whole, _ = map_filter.filter_within_noise(value, map_filter.local_noise(own, self.i, self.j),
+                                                  self.i, self.j)
+        split, split_err = map_filter.filter_direct_and_indirect(value, own, d, d_own, self.i, self.j)
+        truth = direct_truth + indirect_truth
+        inner = (self.x > 2) & (self.x < N - 3) & (self.y > 2) & (self.y < N - 3)
+        slope = inner & (r > 2) & (r < 13)
+        rms = lambda a, sel: np.sqrt(np.mean((a[sel, 0] - truth[sel]) ** 2))
+        self.assertLess(rms(split, slope), 0.6 * rms(whole, slope))
+        self.assertLess(rms(split, inner), 0.75 * rms(whole, inner))
+        # The peak's 13 vertices average only what is noise there: they move by
+        # 0.1-0.5 % from their unfiltered mean over five seeds (filtering the
+        # whole light flattens them by 1.1-2.3 %).
+        core = r < 2
+        self.assertLess(abs(split[core, 0].mean() / value[core, 0].mean() - 1.0), 0.006)
+        self.assertTrue(np.all(split >= 0.0) and np.all(split_err > 0.0))
+
     def test_a_noiseless_map_is_left_as_it_is(self):
         truth = 500.0 + 3.0 * self.x + 0.5 * self.y ** 2
         value = np.repeat(truth[:, None], 3, axis=1)
