@@ -129,6 +129,18 @@ add_executable(lumitex cli/main.cpp)
 target_link_libraries(lumitex PRIVATE lumitex_cli lumitex_formats)
 target_compile_options(lumitex PRIVATE ${LUMITEX_WARNINGS})
 
+# The Blender add-on (File > Export > lumitex): one zip with the bake scripts
+# and the binary (scripts/blender/build_addon.py; docs/BLENDER.md).
+set(LUMITEX_ADDON_SOURCES scripts/blender/addon/__init__.py scripts/blender/addon/blender_manifest.toml
+    scripts/blender/export_scene.py scripts/blender/imap.py scripts/blender/map_filter.py
+    scripts/blender/lumitex_blender.py scripts/blender/build_addon.py)
+add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/lumitex_blender_addon.zip
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/blender/build_addon.py
+          ${CMAKE_BINARY_DIR}/lumitex_blender_addon.zip --lumitex $<TARGET_FILE:lumitex>
+  DEPENDS lumitex lumitex_oiio ${LUMITEX_ADDON_SOURCES}
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} VERBATIM)
+add_custom_target(blender_addon ALL DEPENDS ${CMAKE_BINARY_DIR}/lumitex_blender_addon.zip)
+
 if(LUMITEX_BENCH)
   add_executable(lumitex_bench scripts/bench/bench_bake.cpp)
   target_link_libraries(lumitex_bench PRIVATE lumitex_formats ZLIB::ZLIB)

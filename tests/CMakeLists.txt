@@ -48,8 +48,10 @@ if(LUMITEX_BLENDER)
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/bake_peer_check.sh ${CMAKE_BINARY_DIR})
   add_test(NAME blender_compile_scripts
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/compile_scripts_check.sh)
+  add_test(NAME blender_addon
+           COMMAND bash ${CMAKE_SOURCE_DIR}/tests/blender/addon_check.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(blender_calibration blender_render_spot_room blender_render_indirect_room
-                       blender_render_furnished_room blender_bake_peer blender_compile_scripts
+                       blender_render_furnished_room blender_bake_peer blender_compile_scripts blender_addon
                        PROPERTIES LABELS blender TIMEOUT 600)
 else()
   add_test(NAME blender_missing COMMAND sh -c "echo 'blender not found: apt-get install blender python3-numpy python3-pil'; exit 1")
