@@ -428,11 +428,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except SystemExit:
-        raise
-    except Exception as e:  # a clear message, and Blender's exit code 1
-        import traceback
-        traceback.print_exc()
-        lb.fail(f"bake_peer failed: {e}")
+    lb.run_main(main, "bake_peer failed")

@@ -479,12 +479,5 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except SystemExit:
-        raise
-    except Exception as e:  # a Python error in Blender must still fail the run
-        import traceback
-        traceback.print_exc()
-        lb.fail("%s: %s" % (type(e).__name__, e))
+    lb.run_main(main)   # a Python error in Blender must still fail the run
     lb.end_process(0)   # everything is written: Blender's teardown would only free memory

@@ -81,6 +81,21 @@ def fail(message, code=1):
     end_process(code)
 
 
+def run_main(main, failed=None):
+    """Runs a script's main() so that a Python error still fails the run (an
+    uncaught exception in a `blender -b -P` script leaves Blender's exit code
+    0): the traceback, then `lumitex-blender: error: FAILED: message` (FAILED
+    defaults to the exception's type) and exit code 1."""
+    try:
+        main()
+    except SystemExit:
+        raise
+    except Exception as e:
+        import traceback
+        traceback.print_exc()
+        fail("%s: %s" % (failed or type(e).__name__, e))
+
+
 def log(message):
     sys.stdout.write("lumitex-blender: %s\n" % message)
     sys.stdout.flush()

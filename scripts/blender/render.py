@@ -360,11 +360,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except SystemExit:
-        raise
-    except Exception as e:
-        import traceback
-        traceback.print_exc()
-        lb.fail("%s: %s" % (type(e).__name__, e))
+    lb.run_main(main)
