@@ -263,17 +263,21 @@ class ExportLumitex(bpy.types.Operator, ExportHelper):
         self.tmp = tempfile.mkdtemp(prefix="lumitex_export_")
         self.gltf = os.path.join(self.tmp, stem + ".gltf")
         blend = self.copy = os.path.join(self.tmp, "scene.blend")
-        # A copy, with relative paths (images) remapped to where it is saved; the
-        # open file, its path and its unsaved state are left as they are.
-        bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True, relative_remap=True, compress=False)
         self.log, self.errors, self.warnings = [], [], []
         self.passes = 12
         self.stage = "starting Blender"
         self.fraction = 0.0
         self.phase = "bake"
         self.proc = None
-        self.run([bpy.app.binary_path, "-b", blend, "--factory-startup", "-P", script, "--"]
-                 + self.bake_args(self.gltf))
+        try:
+            # A copy, with relative paths (images) remapped to where it is saved;
+            # the open file, its path and its unsaved state are left as they are.
+            bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True, relative_remap=True, compress=False)
+            self.run([bpy.app.binary_path, "-b", blend, "--factory-startup", "-P", script, "--"]
+                     + self.bake_args(self.gltf))
+        except (RuntimeError, OSError) as e:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return "could not start the bake (a copy of the scene in %s): %s" % (self.tmp, e)
         return None
 
     def run(self, cmd):
