@@ -6,9 +6,9 @@ lumitex's operator headless on the open scene.
 
 MODE:
   export       export_scene.lumitex(filepath=OUT_DIR/scene.glb, both formats,
-               gzip, the vertex-colour baseline): the scene's data must be the
-               same before and after, the outputs must be there, and no
-               temporary folder may be left
+               gzip, the vertex-colour baseline): the scene's data in memory
+               and the .blend on disk must be the same before and after, the
+               outputs must be there, and no temporary folder may be left
   unlit        the scene's lights and emitters removed first: the operator must
                report "nothing lights" as an error (RuntimeError from bpy.ops,
                no Python traceback in it) and write nothing
@@ -158,6 +158,8 @@ def main():
     prefs = install()
     temp_before = set(leftovers())
     if MODE == "export":
+        with open(bpy.data.filepath, "rb") as f:
+            blend_bytes = hashlib.sha256(f.read()).hexdigest()
         before = digest()
         # The comparison can see a change: one object's selection flipped and back.
         ob = bpy.data.objects[0]
@@ -172,6 +174,9 @@ def main():
         diff = differences(before, digest())
         if diff:
             fail("the export changed the scene: %s" % "; ".join(diff[:10]))
+        with open(bpy.data.filepath, "rb") as f:
+            if hashlib.sha256(f.read()).hexdigest() != blend_bytes:
+                fail("the export wrote to %s" % bpy.data.filepath)
         for name in ("scene.glb", "scene.wrz", "scene_atlas_00.png", "scene.report.json", "scene.vertexcolor.glb"):
             if not os.path.isfile(os.path.join(OUT, name)) or os.path.getsize(os.path.join(OUT, name)) == 0:
                 fail("%s is missing; the folder holds %s" % (name, sorted(os.listdir(OUT))))
