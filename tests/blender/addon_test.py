@@ -217,11 +217,7 @@ def main():
     os._exit(0)
 
 
-try:
-    main()
-except SystemExit:
-    raise
-except Exception as e:
-    import traceback
-    traceback.print_exc()
-    fail("%s: %s" % (type(e).__name__, e))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "blender"))
+import lumitex_blender as lb  # noqa: E402
+
+lb.run_main(main, "addon_test: FAIL")
