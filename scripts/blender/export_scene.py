@@ -212,9 +212,10 @@ def store_map(ob, name, key_of, got, direct=None):
     degrees of freedom, so its variance is averaged with its neighbours' on the
     same plane (local_noise). The map is then filtered within that noise
     (map_filter.py; with `direct`, each group's direct light baked apart, the
-    direct and the indirect light each within its own), and lumitex's density rule counts no difference within
-    3 standard errors as detail (docs/USAGE.md). Returns (largest value, median
-    relative standard error or None)."""
+    direct and the indirect light each within its own), and lumitex's density
+    rule counts no difference within 3 standard errors as detail
+    (docs/USAGE.md). Returns (largest value, median relative standard error or
+    None)."""
     me = ob.data
     n = len(me.loops)
     keys = list(dict.fromkeys(key_of))

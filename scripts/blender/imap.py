@@ -789,7 +789,8 @@ def bake_direct(maps, opts, material, seed):
     the direct light's two seeds differ by 0.7 % at the median point where the
     whole bake's differ by 29 %, and a sample costs 0.3x the whole bake's.
     Measured there (image error over 11 x 11 pixels): 2.26 without, 2.02 with
-    the direct light at 1x --samples, 1.93 at 2x and 4x, 2.41 at 0.25x.
+    the direct light at 1x --samples, 1.93 at 2x and 4x, 2.41 at 0.25x (that
+    one on every object).
     spot_room's map (4-8.5 % an object) would gain 1.28 -> 1.24 for a direct
     bake of all its values, so quiet objects are left out. Returns what it
     baked."""
@@ -800,9 +801,10 @@ def bake_direct(maps, opts, material, seed):
         keys = sorted(om.used_keys())
         for side in om.sides:
             rel = [om.known[k][3] / om.known[k][2] for k in keys if k[0] == side and om.known[k][2] > 0]
-            if not rel or float(np.median(rel)) <= DIRECT_WHERE_NOISE:
+            median = float(np.median(rel)) if rel else 0.0
+            if median <= DIRECT_WHERE_NOISE:
                 continue
-            names.append("%s%s (%.0f %%)" % (om.ob.name, "" if side == 1 else " back", 100 * float(np.median(rel))))
+            names.append("%s%s (%.0f %%)" % (om.ob.name, "" if side == 1 else " back", 100 * median))
             for key in keys:
                 if key[0] == side:
                     _, f, v = k_of[key[1:]]

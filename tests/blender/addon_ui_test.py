@@ -107,7 +107,7 @@ def step():
         elif elapsed > 60:
             fail("the second export's bake never started")
     elif s == "wait_cancel":
-        gone = not any(os.path.exists("/proc/%d" % p) and bakes_running() for p in state["pids"])
+        gone = not set(state["pids"]) & set(bakes_running())
         if gone and not (temps() - state["temps"]):
             after = snapshot(CANCEL)
             if after != state["before"]:

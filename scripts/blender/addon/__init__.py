@@ -73,8 +73,22 @@ def find_lumitex(prefs_path):
     return on_path, "%s, then lumitex on PATH" % beside
 
 
+_versions = {}   # (path, mtime) -> lumitex_version(path): the preferences panel asks at every redraw
+
+
 def lumitex_version(path):
-    """(major, minor, patch) from `lumitex --version`, or None."""
+    """(major, minor, patch) from `lumitex --version`, or None; asked once per
+    binary (path and modification time)."""
+    try:
+        key = (path, os.stat(path).st_mtime_ns)
+    except OSError:
+        return None
+    if key not in _versions:
+        _versions[key] = _ask_version(path)
+    return _versions[key]
+
+
+def _ask_version(path):
     try:
         r = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=30)
     except (OSError, subprocess.SubprocessError):
@@ -114,6 +128,9 @@ STAGES = (
     (re.compile(r"illumination map:"), 0.82, "writing the glTF"),
     (re.compile(r"wrote "), 0.85, "baked"),
 )
+
+
+MAX_PASSES = 12   # export_scene.py's --max-passes default, which the add-on does not change
 
 
 def progress_of(line, passes):
@@ -264,7 +281,7 @@ class ExportLumitex(bpy.types.Operator, ExportHelper):
         self.gltf = os.path.join(self.tmp, stem + ".gltf")
         blend = self.copy = os.path.join(self.tmp, "scene.blend")
         self.log, self.errors, self.warnings = [], [], []
-        self.passes = 12
+        self.passes = MAX_PASSES
         self.stage = "starting Blender"
         self.fraction = 0.0
         self.phase = "bake"
@@ -331,7 +348,7 @@ class ExportLumitex(bpy.types.Operator, ExportHelper):
         self.fraction, self.stage = 1.0, "done"
         return 'FINISHED'
 
-    def cleanup(self, cancel=False):
+    def cleanup(self):
         if self.proc is not None and self.proc.poll() is None:
             self.proc.terminate()   # lumitex removes its pending outputs on SIGTERM
             try:
@@ -386,7 +403,7 @@ class ExportLumitex(bpy.types.Operator, ExportHelper):
         wm = context.window_manager
         if event.type == 'ESC':
             self.end_ui(context)
-            self.cleanup(cancel=True)
+            self.cleanup()
             self.report({'WARNING'}, "lumitex export cancelled; %s is as it was" % self.out_dir)
             return {'CANCELLED'}
         if event.type != 'TIMER':
