@@ -4,7 +4,9 @@
 #include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <system_error>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace lumitex {
@@ -94,11 +96,16 @@ std::string OutputDir::final_names(const std::string& message) const {
 
 Status OutputDir::commit(const std::vector<std::string>& inputs) {
   std::error_code ec;
+  // Each file is asked for its identity once: a scene with 10,000 textures and
+  // 70 outputs made 2.8 M stat calls here (4 s) when every pair was compared.
+  std::set<std::pair<dev_t, ino_t>> input_ids;
+  struct stat st;
+  for (const std::string& in : inputs)
+    if (::stat(in.c_str(), &st) == 0) input_ids.emplace(st.st_dev, st.st_ino);
   for (const std::string& n : names_) {
     fs::path target = fs::path(dir_) / n;
-    for (const std::string& in : inputs)
-      if (fs::exists(target, ec) && fs::exists(in, ec) && fs::equivalent(target, in, ec))
-        return Status::error(target.string() + " would overwrite an input file; choose another output folder");
+    if (::stat(target.c_str(), &st) == 0 && input_ids.count({st.st_dev, st.st_ino}))
+      return Status::error(target.string() + " would overwrite an input file; choose another output folder");
   }
   for (const std::string& n : names_) {
     fs::rename(fs::path(tmp_) / n, fs::path(dir_) / n, ec);

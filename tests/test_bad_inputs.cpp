@@ -280,6 +280,27 @@ TEST(BadInputs, OutputThatWouldReplaceAnInputIsRefused) {
   EXPECT_FALSE(fs::exists(dir + "/scene.report.json"));
 }
 
+TEST(BadInputs, OutputThatIsAHardLinkToAnInputIsRefused) {
+  // The same file under another name: the output folder already holds a hard
+  // link to the input's texture, named like an atlas. Refused by the file's
+  // identity, not its name, and nothing replaced.
+  std::string dir = test::temp_dir("overwrite_link");
+  fs::create_directories(dir + "/out");
+  fs::copy_file(test::source_path("examples/spot_room/floor_tiles.png"), dir + "/tiles.png");
+  fs::create_hard_link(dir + "/tiles.png", dir + "/out/scene_atlas_00.png");
+  json j = json::parse(std::ifstream(test::source_path("examples/spot_room/scene.gltf")));
+  j["images"][0]["uri"] = "tiles.png";
+  fs::copy_file(test::source_path("examples/spot_room/scene.bin"), dir + "/scene.bin");
+  std::ofstream(dir + "/scene.gltf") << j.dump();
+  auto before = fs::file_size(dir + "/tiles.png");
+  test::RunResult r = test::run_cli("export " + dir + "/scene.gltf -o " + dir + "/out");
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("scene_atlas_00.png would overwrite an input"), std::string::npos) << r.err;
+  EXPECT_EQ(fs::file_size(dir + "/tiles.png"), before);
+  EXPECT_EQ(fs::hard_link_count(dir + "/tiles.png"), 2u);
+  EXPECT_FALSE(fs::exists(dir + "/out/scene.wrl"));
+}
+
 TEST(BadInputs, AllowOutsideUrisReadsAParentFolder) {
   std::string dir = test::temp_dir("outside");
   fs::create_directories(dir + "/sub");
