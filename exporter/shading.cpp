@@ -20,6 +20,7 @@ TriangleShader::TriangleShader(const Scene& scene, const SurfaceTriangle& tri, i
     e_back_[k] = pr.illuminance_back_lux[v];
   }
   linear_ = quantity == BakeQuantity::Illuminance || !material_->textured();
+  set_footprint(0.0);
   for (int k = 0; k < 3; ++k) vertex_value_[k] = eval(k == 1, k == 2);
   const Material& m = *material_;
   color_only_ = !linear_ && m.color_texture >= 0 && m.ktd_texture < 0 && m.self_lum_texture < 0;
@@ -28,10 +29,6 @@ TriangleShader::TriangleShader(const Scene& scene, const SurfaceTriangle& tri, i
     glm::vec3 seen = side ? e_back_[k] : e_front_[k], through = side ? e_front_[k] : e_back_[k];
     factor_[k] = m.color * (kd * seen + m.ktd * through) * kInvPi;
   }
-}
-
-glm::vec3 TriangleShader::sample_color(glm::vec2 uv) const {
-  return glm::vec3(sample_texture(scene_->textures[material_->color_texture], uv, lod_[0]));
 }
 
 void TriangleShader::set_footprint(double out_texels_per_uv_area) {
@@ -45,6 +42,8 @@ void TriangleShader::set_footprint(double out_texels_per_uv_area) {
     double ratio = double(t.width()) * t.height() / out_texels_per_uv_area;
     lod_[i] = ratio > 1.0 ? float(0.5 * std::log2(ratio)) : 0.0f;
   }
+  for (int i = 0; i < 3; ++i)
+    if (slots[i] >= 0) sampler_[i] = TextureSampler(scene_->textures[slots[i]], lod_[i]);
 }
 
 glm::vec3 TriangleShader::eval(double b1, double b2) const {
@@ -62,9 +61,9 @@ glm::vec3 TriangleShader::eval_with(double b1, double b2, const glm::vec3& ef, c
   float ktd = m.ktd;
   if (m.textured()) {
     glm::vec2 uv = w0 * uv0_[0] + w1 * uv0_[1] + w2 * uv0_[2];
-    if (m.color_texture >= 0) color *= glm::vec3(sample_texture(scene_->textures[m.color_texture], uv, lod_[0]));
-    if (m.ktd_texture >= 0) ktd *= sample_texture(scene_->textures[m.ktd_texture], uv, lod_[1]).a;
-    if (m.self_lum_texture >= 0) self *= glm::vec3(sample_texture(scene_->textures[m.self_lum_texture], uv, lod_[2]));
+    if (m.color_texture >= 0) color *= glm::vec3(sampler_[0](uv));
+    if (m.ktd_texture >= 0) ktd *= sampler_[1](uv).a;
+    if (m.self_lum_texture >= 0) self *= glm::vec3(sampler_[2](uv));
   }
   float kd = m.kd_from_ktd ? 1.0f - ktd : m.kd;
   glm::vec3 e_seen = side_ ? eb : ef, e_through = side_ ? ef : eb;

@@ -9,6 +9,7 @@
 
 #include "exporter/charts.h"
 #include "exporter/scene.h"
+#include "exporter/texture.h"
 
 namespace lumitex {
 
@@ -36,7 +37,7 @@ public:
   glm::vec3 color_factor(int k) const { return factor_[k]; }  // A at corner k
   glm::vec2 uv0(int k) const { return uv0_[k]; }
   glm::vec3 self_luminance() const { return material_->self_lum_nits; }
-  glm::vec3 sample_color(glm::vec2 uv) const;
+  glm::vec3 sample_color(glm::vec2 uv) const { return glm::vec3(sampler_[0](uv)); }
 
   // Per texture slot: source texels per unit of uv0 area, for the footprint filter.
   // Set the mip level of each slot from the ratio of output texel area to uv0 area.
@@ -55,6 +56,7 @@ private:
   glm::vec3 e_front_[3], e_back_[3];
   glm::vec3 vertex_value_[3];
   float lod_[3] = {0, 0, 0};
+  TextureSampler sampler_[3];  // per slot, at lod_[i]; set where the slot is textured
 };
 
 }  // namespace lumitex

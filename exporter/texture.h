@@ -1,6 +1,8 @@
 // Texture sampling as a glTF viewer does it: bilinear within a level, linear
 // between levels (trilinear), with the sampler's wrap modes.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <glm/glm.hpp>
 
 #include "exporter/scene.h"
@@ -13,5 +15,96 @@ glm::vec4 sample_texture(const Texture& texture, glm::vec2 uv, float lod);
 
 // Bilinear lookup in one level.
 glm::vec4 sample_level(const TextureLevel& level, Wrap wrap_s, Wrap wrap_t, glm::vec2 uv);
+
+// sample_texture with its level of detail fixed: the one or two levels and the
+// blend between them are chosen once (a triangle's footprint sets one lod for
+// all its texels), and each lookup is inline. The same floats as
+// sample_texture(texture, uv, lod) for every uv.
+class TextureSampler {
+public:
+  TextureSampler() = default;
+  TextureSampler(const Texture& texture, float lod);
+  glm::vec4 operator()(glm::vec2 uv) const {
+    const glm::vec4 a = bilinear(a_, uv);
+    if (!two_) return a;
+    const glm::vec4 b = bilinear(b_, uv);
+    return a + (b - a) * f_;
+  }
+
+private:
+  struct Level {
+    const glm::vec4* texels = nullptr;
+    int width = 0, height = 0;
+    Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
+  };
+  static Level level(const TextureLevel& lv, Wrap ws, Wrap wt) { return {lv.texels.data(), lv.width, lv.height, ws, wt}; }
+  static glm::vec4 bilinear(const Level& lv, glm::vec2 uv);
+  friend glm::vec4 sample_level(const TextureLevel& level, Wrap wrap_s, Wrap wrap_t, glm::vec2 uv);
+
+  Level a_, b_;
+  bool two_ = false;
+  float f_ = 0.0f;
+};
+
+namespace texture_detail {
+
+inline int wrap_index(int i, int n, Wrap w) {
+  switch (w) {
+    case Wrap::ClampToEdge: return i < 0 ? 0 : (i >= n ? n - 1 : i);
+    case Wrap::Repeat: { int m = i % n; return m < 0 ? m + n : m; }
+    case Wrap::MirroredRepeat: {
+      int p = 2 * n, m = i % p;
+      if (m < 0) m += p;
+      return m < n ? m : p - 1 - m;
+    }
+  }
+  return 0;
+}
+
+// floor() for values well inside int's range, without a libm call.
+inline int ifloor(float x) {
+  int i = int(x);
+  return i - (x < float(i));
+}
+
+// Indices of the two taps i and i+1 along one axis.
+inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
+  if (w == Wrap::Repeat) {
+    int m = unsigned(i) < unsigned(n) ? i : wrap_index(i, n, w);
+    *a = m;
+    *b = m + 1 == n ? 0 : m + 1;
+  } else if (w == Wrap::ClampToEdge) {
+    *a = i < 0 ? 0 : (i >= n ? n - 1 : i);
+    *b = i + 1 < 0 ? 0 : (i + 1 >= n ? n - 1 : i + 1);
+  } else {
+    *a = wrap_index(i, n, w);
+    *b = wrap_index(i + 1, n, w);
+  }
+}
+
+}  // namespace texture_detail
+
+// Always inlined: GCC otherwise keeps it a call per texel (9 % more instructions
+// in `lumitex_bench kernel` at 50 texels/m, counted by callgrind).
+[[gnu::always_inline]] inline glm::vec4 TextureSampler::bilinear(const Level& lv, glm::vec2 uv) {
+  using namespace texture_detail;
+  // Texel centres sit at (i + 0.5) / n. Repeat modes are periodic, so far-away
+  // coordinates are brought near the texture first (keeps float precision and
+  // the int conversion in range); clamping needs no such care.
+  float u = uv.x, v = uv.y;
+  if (!(std::fabs(u) < 1e4f)) u = lv.wrap_s == Wrap::ClampToEdge ? std::clamp(u, -1.0f, 2.0f) : u - 2.0f * std::floor(0.5f * u);
+  if (!(std::fabs(v) < 1e4f)) v = lv.wrap_t == Wrap::ClampToEdge ? std::clamp(v, -1.0f, 2.0f) : v - 2.0f * std::floor(0.5f * v);
+  float x = u * float(lv.width) - 0.5f, y = v * float(lv.height) - 0.5f;
+  int x0 = ifloor(x), y0 = ifloor(y);
+  float tx = x - float(x0), ty = y - float(y0);
+  int xa, xb, ya, yb;
+  wrap_pair(x0, lv.width, lv.wrap_s, &xa, &xb);
+  wrap_pair(y0, lv.height, lv.wrap_t, &ya, &yb);
+  const glm::vec4* row_a = lv.texels + size_t(ya) * lv.width;
+  const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
+  glm::vec4 top = row_a[xa] + (row_a[xb] - row_a[xa]) * tx;
+  glm::vec4 bottom = row_b[xa] + (row_b[xb] - row_b[xa]) * tx;
+  return top + (bottom - top) * ty;
+}
 
 }  // namespace lumitex
