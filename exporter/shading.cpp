@@ -34,16 +34,17 @@ TriangleShader::TriangleShader(const Scene& scene, const SurfaceTriangle& tri, i
 void TriangleShader::set_footprint(double out_texels_per_uv_area) {
   const int slots[3] = {material_->color_texture, material_->ktd_texture, material_->self_lum_texture};
   for (int i = 0; i < 3; ++i) {
-    lod_[i] = 0.0f;
-    if (slots[i] < 0 || !(out_texels_per_uv_area > 0)) continue;
+    if (slots[i] < 0) continue;
     const Texture& t = scene_->textures[slots[i]];
     // Source texels covered by one output texel; above 1 the texture is finer than
     // the output and the mip chain filters over the footprint.
-    double ratio = double(t.width()) * t.height() / out_texels_per_uv_area;
-    lod_[i] = ratio > 1.0 ? float(0.5 * std::log2(ratio)) : 0.0f;
+    float lod = 0.0f;
+    if (out_texels_per_uv_area > 0) {
+      double ratio = double(t.width()) * t.height() / out_texels_per_uv_area;
+      lod = ratio > 1.0 ? float(0.5 * std::log2(ratio)) : 0.0f;
+    }
+    sampler_[i] = TextureSampler(t, lod);
   }
-  for (int i = 0; i < 3; ++i)
-    if (slots[i] >= 0) sampler_[i] = TextureSampler(scene_->textures[slots[i]], lod_[i]);
 }
 
 glm::vec3 TriangleShader::eval(double b1, double b2) const {

@@ -20,7 +20,7 @@ public:
   TriangleShader(const Scene& scene, const SurfaceTriangle& tri, int side, BakeQuantity quantity);
 
   // Value at barycentric coordinates (b1, b2) for corners 1 and 2 (b0 = 1 - b1 - b2),
-  // sampling textures at mip level lod[i] for texture slot i (color, ktd, SelfLum).
+  // sampling each texture slot (color, ktd, SelfLum) at the mip level set_footprint chose.
   glm::vec3 eval(double b1, double b2) const;
   // The same with the illuminance on both sides given (lux), not interpolated:
   // `lumitex measure` evaluates an analytic light this way.
@@ -55,8 +55,7 @@ private:
   glm::vec2 uv0_[3]{};
   glm::vec3 e_front_[3], e_back_[3];
   glm::vec3 vertex_value_[3];
-  float lod_[3] = {0, 0, 0};
-  TextureSampler sampler_[3];  // per slot, at lod_[i]; set where the slot is textured
+  TextureSampler sampler_[3];  // per textured slot, at the level set_footprint chose
 };
 
 }  // namespace lumitex
