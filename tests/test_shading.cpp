@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <tuple>
 
 #include "exporter/bake.h"
 #include "exporter/density.h"
@@ -254,10 +256,70 @@ TEST(Gutter, FilledFromTheNearestBakedTexelOfTheChart) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       int d_a = x * x + y * y, d_b = (x - 5) * (x - 5) + (y - 3) * (y - 3);
-      uint8_t want = d_a <= d_b ? 100 : 200;  // ties go to the seed first in raster order
+      uint8_t want = d_a <= d_b ? 100 : 200;  // ties go to the seed in the smaller column
       EXPECT_EQ(px(x0 + x, y0 + y)[0], want) << x << "," << y;
     }
   for (int y = 0; y < 6; ++y)
     for (int x = 0; x < W; ++x)
       if (x < x0 || x >= x0 + w || y < y0 || y >= y0 + h) EXPECT_EQ(px(x, y)[0], 7) << "outside the rectangle";
+}
+
+TEST(Gutter, EveryTexelTakesTheExactNearestSeedOnHardMasks) {
+  // Against a brute-force search over all seeds, with the documented tie rule
+  // (smaller distance, then smaller column, then smaller row). Each seed gets a
+  // distinct colour (its index in 3 bytes), so a wrong choice shows even between
+  // seeds at the same distance. The masks are the shapes a two-pass chamfer gets
+  // wrong or that stress the envelope: one seed, two far seeds with long tied
+  // bisectors, a ring, a thin diagonal, a checkerboard, sparse random points,
+  // single rows and columns.
+  struct Case { const char* name; int w, h; std::function<bool(int, int)> seed; };
+  uint64_t rng = 12345;
+  auto next = [&rng] { rng = rng * 6364136223846793005ull + 1442695040888963407ull; return uint32_t(rng >> 33); };
+  std::vector<uint8_t> sparse(97 * 61);
+  for (auto& v : sparse) v = next() % 97 == 0;
+  const std::vector<Case> cases = {
+      {"one seed", 40, 30, [](int x, int y) { return x == 17 && y == 9; }},
+      {"two corners", 33, 33, [](int x, int y) { return (x == 0 && y == 0) || (x == 32 && y == 32); }},
+      {"symmetric pair", 31, 20, [](int x, int y) { return y == 10 && (x == 5 || x == 25); }},
+      {"ring", 50, 50, [](int x, int y) { int d = (x - 25) * (x - 25) + (y - 25) * (y - 25); return d >= 100 && d <= 130; }},
+      {"thin diagonal", 64, 23, [](int x, int y) { return x == 3 * y; }},
+      {"checkerboard", 9, 7, [](int x, int y) { return (x + y) % 2 == 0; }},
+      {"sparse", 97, 61, [&sparse](int x, int y) { return sparse[size_t(y) * 97 + x] != 0; }},
+      {"one row", 70, 1, [](int x, int) { return x == 50; }},
+      {"one column", 1, 70, [](int, int y) { return y == 13 || y == 40; }},
+      {"frame interior", 24, 18, [](int x, int y) { return x >= 4 && x < 20 && y >= 3 && y < 15 && x + y != 20; }},
+  };
+  for (const Case& c : cases) {
+    const int W = c.w + 3, H = c.h + 2, x0 = 2, y0 = 1;
+    std::vector<uint8_t> atlas(size_t(W) * H * 3, 7), filled(size_t(c.w) * c.h, 0);
+    std::vector<std::pair<int, int>> seeds;  // (x, y) in raster order
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x)
+        if (c.seed(x, y)) {
+          filled[size_t(y) * c.w + x] = 1;
+          const uint32_t id = uint32_t(seeds.size()) + 1;
+          uint8_t* p = &atlas[(size_t(y0 + y) * W + x0 + x) * 3];
+          p[0] = uint8_t(id), p[1] = uint8_t(id >> 8), p[2] = uint8_t(id >> 16);
+          seeds.push_back({x, y});
+        }
+    ASSERT_FALSE(seeds.empty()) << c.name;
+    fill_gutter(atlas.data(), W, x0, y0, c.w, c.h, filled);
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x) {
+        size_t best = 0;
+        auto key = [&](size_t i) {
+          const int dx = x - seeds[i].first, dy = y - seeds[i].second;
+          return std::make_tuple(dx * dx + dy * dy, seeds[i].first, seeds[i].second);
+        };
+        for (size_t i = 1; i < seeds.size(); ++i)
+          if (key(i) < key(best)) best = i;
+        const uint8_t* p = &atlas[(size_t(y0 + y) * W + x0 + x) * 3];
+        const uint32_t got = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16;
+        ASSERT_EQ(got, best + 1) << c.name << " at " << x << "," << y << ": want seed " << seeds[best].first << ","
+                                 << seeds[best].second;
+      }
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        if (x < x0 || x >= x0 + c.w || y < y0 || y >= y0 + c.h) ASSERT_EQ(atlas[(size_t(y) * W + x) * 3], 7) << c.name;
+  }
 }
