@@ -55,7 +55,7 @@ inline bool map_display_value(const DisplayMapping& m, const glm::vec3& value, i
     return false;
   }
   glm::vec3 v = m.tone.map(value);
-  for (int k = 0; k < 3; ++k) rgb[k] = m.encoder.encode(v[k], px, py);
+  m.encoder.encode_rgb(v, px, py, rgb);
   return v.r > 1.0f || v.g > 1.0f || v.b > 1.0f;
 }
 

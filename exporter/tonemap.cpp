@@ -103,23 +103,4 @@ SrgbEncoder::SrgbEncoder() : lut_(kLutSize + 1) {
   for (int i = 0; i <= kLutSize; ++i) lut_[i] = 255.0f * srgb_from_linear(float(i) / kLutSize);
 }
 
-// Bayer 8x8 thresholds, (b + 0.5) / 64.
-static const uint8_t kBayer8[64] = {
-    0, 32, 8, 40, 2, 34, 10, 42, 48, 16, 56, 24, 50, 18, 58, 26, 12, 44, 4, 36, 14, 46, 6, 38,
-    60, 28, 52, 20, 62, 30, 54, 22, 3, 35, 11, 43, 1, 33, 9, 41, 51, 19, 59, 27, 49, 17, 57, 25,
-    15, 47, 7, 39, 13, 45, 5, 37, 63, 31, 55, 23, 61, 29, 53, 21};
-
-uint8_t SrgbEncoder::encode(float c, int px, int py) const {
-  if (!(c > 0.0f)) return 0;
-  if (c >= 1.0f) return 255;
-  // The sRGB curve is steep near 0; the exact toe keeps the LUT's error there small.
-  float f = c * kLutSize;
-  int i = int(f);
-  float t = f - float(i);
-  float v = c < 0.0031308f ? 255.0f * 12.92f * c : lut_[i] + t * (lut_[i + 1] - lut_[i]);
-  float d = (kBayer8[(py & 7) * 8 + (px & 7)] + 0.5f) / 64.0f;
-  int q = int(v + d);
-  return uint8_t(std::min(q, 255));
-}
-
 }  // namespace lumitex

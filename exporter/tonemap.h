@@ -64,12 +64,37 @@ ToneMapper make_tone_mapper(const ToneMapSettings& settings, const SceneStats& s
 class SrgbEncoder {
 public:
   SrgbEncoder();
-  uint8_t encode(float linear, int px, int py) const;
+  uint8_t encode(float linear, int px, int py) const { return encode_dithered(linear, threshold(px, py)); }
+  // The three channels of one pixel, the same bytes as three encode() calls
+  // (inline, and the dither threshold looked up once: the atlases' hot path).
+  void encode_rgb(const glm::vec3& linear, int px, int py, uint8_t* rgb) const {
+    const float d = threshold(px, py);
+    rgb[0] = encode_dithered(linear.r, d);
+    rgb[1] = encode_dithered(linear.g, d);
+    rgb[2] = encode_dithered(linear.b, d);
+  }
   static float srgb_from_linear(float linear);  // exact curve, for tests and the LUT
   static float linear_from_srgb(float encoded);
 
 private:
   static constexpr int kLutSize = 4096;
+  // Bayer 8x8 thresholds b; a pixel's dither offset is (b + 0.5) / 64.
+  static constexpr uint8_t kBayer8[64] = {
+      0,  32, 8,  40, 2,  34, 10, 42, 48, 16, 56, 24, 50, 18, 58, 26, 12, 44, 4,  36, 14, 46,
+      6,  38, 60, 28, 52, 20, 62, 30, 54, 22, 3,  35, 11, 43, 1,  33, 9,  41, 51, 19, 59, 27,
+      49, 17, 57, 25, 15, 47, 7,  39, 13, 45, 5,  37, 63, 31, 55, 23, 61, 29, 53, 21};
+  static float threshold(int px, int py) { return (kBayer8[(py & 7) * 8 + (px & 7)] + 0.5f) / 64.0f; }
+  uint8_t encode_dithered(float c, float d) const {
+    if (!(c > 0.0f)) return 0;
+    if (c >= 1.0f) return 255;
+    // The sRGB curve is steep near 0; the exact toe keeps the LUT's error there small.
+    const float f = c * kLutSize;
+    const int i = int(f);
+    const float t = f - float(i);
+    const float v = c < 0.0031308f ? 255.0f * 12.92f * c : lut_[i] + t * (lut_[i + 1] - lut_[i]);
+    const int q = int(v + d);
+    return uint8_t(q < 255 ? q : 255);
+  }
   std::vector<float> lut_;  // kLutSize + 1 samples of 255 * srgb(i / kLutSize)
 };
 
