@@ -1,5 +1,6 @@
 #include "formats/report_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -75,7 +76,10 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
     outputs["vertex_color_baseline"] = {{"file", files.baseline}, {"triangles", files.baseline_stats.triangles},
                                         {"vertices", files.baseline_stats.vertices}};
   ordered_json bytes = ordered_json::object();
-  for (const auto& kv : files.bytes) bytes[kv.first] = kv.second;
+  // By name: the atlases are recorded as their workers finish them, in no fixed order.
+  std::vector<std::pair<std::string, uint64_t>> by_name = files.bytes;
+  std::sort(by_name.begin(), by_name.end());
+  for (const auto& kv : by_name) bytes[kv.first] = kv.second;
   outputs["bytes"] = bytes;
   j["outputs"] = outputs;
   j["texels"] = {{"baked", r.texels_baked()}, {"centre_inside_triangle", r.texels_owned},

@@ -296,6 +296,16 @@ TEST(Examples, SameBytesForAnyThreadCount) {
     return std::vector<char>((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   };
   EXPECT_EQ(bytes(o1 + "/scene_atlas_00.png"), bytes(o2 + "/scene_atlas_00.png"));
+  // The report lists the outputs' sizes by name (its workers finish atlases in no
+  // fixed order), so all but its timings are the same too.
+  nlohmann::ordered_json r1, r2;  // in the file's order (json would sort the keys)
+  std::ifstream(o1 + "/scene.report.json") >> r1;
+  std::ifstream(o2 + "/scene.report.json") >> r2;
+  EXPECT_EQ(r1["outputs"].dump(), r2["outputs"].dump());
+  std::vector<std::string> names;
+  for (const auto& kv : r1["outputs"]["bytes"].items()) names.push_back(kv.key());
+  EXPECT_GE(names.size(), 3u);
+  EXPECT_TRUE(std::is_sorted(names.begin(), names.end())) << r1["outputs"]["bytes"].dump();
 }
 
 TEST(Examples, ChartColorsPaintEachChartFlatInTheSameLayout) {
