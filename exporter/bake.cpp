@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <optional>
 
@@ -83,6 +84,42 @@ void set_texture_footprint(const Scene& scene, const SurfaceTriangle& st, const 
   shader.set_footprint(uv_area2 > 0 ? px_area2 / uv_area2 : 0.0);
 }
 
+// glm::max(v, vec3(0)) component by component, the same floats (a NaN stays),
+// without glm's call through a function pointer per component.
+inline glm::vec3 non_negative(const glm::vec3& v) {
+  return {v.x < 0.0f ? 0.0f : v.x, v.y < 0.0f ? 0.0f : v.y, v.z < 0.0f ? 0.0f : v.z};
+}
+
+// One row of the ring's dilation: col = the OR of a row with the rows above and
+// below (either may be absent at the rectangle's border).
+void dilate_columns(const uint8_t* __restrict mid, const uint8_t* __restrict above, const uint8_t* __restrict below,
+                    uint8_t* __restrict col, int w) {
+  if (below)
+    for (int x = 0; x < w; ++x) col[x] = uint8_t(mid[x] | above[x] | below[x]);
+  else
+    for (int x = 0; x < w; ++x) col[x] = uint8_t(mid[x] | above[x]);
+}
+
+// The empty texels of a row (as it was, `row`) with a non-empty texel among
+// their 3x3 neighbours (col[-1..w] holds the column ORs) become kEdge in `out`.
+void mark_ring(const uint8_t* __restrict row, const uint8_t* __restrict col, uint8_t* __restrict out, int w) {
+  for (int x = 0; x < w; ++x) {
+    const bool ring = row[x] == kEmpty && (col[x - 1] | col[x] | col[x + 1]) != 0;
+    out[x] = ring ? uint8_t(kEdge) : row[x];
+  }
+}
+
+// How many texels are owned and how many edge (a loop GCC vectorizes).
+void count_states(const uint8_t* __restrict state, size_t n, uint64_t* owned, uint64_t* edge) {
+  uint64_t o = 0, e = 0;
+  for (size_t i = 0; i < n; ++i) {
+    o += state[i] == kOwned;
+    e += state[i] == kEdge;
+  }
+  *owned = o;
+  *edge = e;
+}
+
 // The values of a chart's edge texels, after every triangle is rasterized:
 // those touched but owned by none (state kEdge), and the ring of empty texels
 // within one texel of a touched or owned one (a viewer's bilinear footprint of
@@ -93,20 +130,19 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
                      const std::vector<FixedTriangle>& fixed, ChartTexels* out) {
   const int W = out->width, H = out->height;
   std::vector<uint8_t>& state = out->state;
-  // The ring: a 3x3 dilation of the non-empty texels, one row at a time
-  // (the column OR of three rows, then three neighbours along the row).
-  std::vector<uint32_t> ring;
-  std::vector<uint8_t> column(size_t(W) + 2, 0);
+  // The ring: a 3x3 dilation of the non-empty texels, one row at a time (the
+  // column OR of three rows, then three neighbours along the row), written in
+  // place: the row above is read from a copy of it as it was.
+  std::vector<uint8_t> column(size_t(W) + 2, 0), above(size_t(W), 0), original(size_t(W), 0);
   for (int y = 0; y < H; ++y) {
-    const uint8_t* up = y > 0 ? &state[size_t(y - 1) * W] : nullptr;
-    const uint8_t* mid = &state[size_t(y) * W];
+    uint8_t* mid = &state[size_t(y) * W];
     const uint8_t* down = y + 1 < H ? &state[size_t(y + 1) * W] : nullptr;
     uint8_t* col = column.data() + 1;  // col[-1] and col[W] stay 0
-    for (int x = 0; x < W; ++x) col[x] = uint8_t(mid[x] | (up ? up[x] : 0) | (down ? down[x] : 0));
-    for (int x = 0; x < W; ++x)
-      if (mid[x] == kEmpty && (col[x - 1] | col[x] | col[x + 1])) ring.push_back(uint32_t(size_t(y) * W + x));
+    dilate_columns(mid, above.data(), down, col, W);
+    std::copy(mid, mid + W, original.data());
+    mark_ring(original.data(), col, mid, W);
+    above.swap(original);
   }
-  for (uint32_t i : ring) state[i] = kEdge;
 
   // Triangles by 8x8-texel cell, each under its box widened by 3 texels: an
   // edge texel is at most 2.2 texels from its nearest triangle (within one texel
@@ -154,8 +190,10 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
   // Neighbouring edge texels mostly share their nearest triangle: its shader is kept.
   std::optional<TriangleShader> shader;
   uint32_t shader_t = UINT32_MAX;
-  for (size_t i = 0; i < state.size(); ++i) {
-    if (state[i] != kEdge) continue;
+  const uint8_t* const first = state.data();
+  const size_t n = state.size();
+  for (const uint8_t* p = first; (p = static_cast<const uint8_t*>(std::memchr(p, kEdge, n - size_t(p - first)))); ++p) {
+    const size_t i = size_t(p - first);
     const double px = double(i % W) + 0.5, py = double(i / W) + 0.5;
     const size_t cell = size_t(int(py) / kCell) * gw + size_t(int(px) / kCell);
     double best = std::numeric_limits<double>::max(), b1 = 0, b2 = 0;
@@ -175,12 +213,9 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
       set_texture_footprint(scene, st, fixed[best_t], *shader);
       shader_t = best_t;
     }
-    out->value[i] = glm::max(shader->eval(b1, b2), glm::vec3(0.0f));
+    out->value[i] = non_negative(shader->eval(b1, b2));
   }
-  for (uint8_t v : state) {
-    if (v == kOwned) ++out->owned;
-    else if (v == kEdge) ++out->edge;
-  }
+  count_states(state.data(), state.size(), &out->owned, &out->edge);
 }
 
 }  // namespace
@@ -204,7 +239,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
   if (c.width_px == 1 && c.height_px == 1 && !c.triangles.empty()) {
     TriangleShader shader(scene, surface.triangles[c.triangles[0]], c.side, quantity);
     const size_t i = size_t(gutter) * W + size_t(gutter);
-    out->value[i] = glm::max(shader.eval(1.0 / 3.0, 1.0 / 3.0), glm::vec3(0.0f));
+    out->value[i] = non_negative(shader.eval(1.0 / 3.0, 1.0 / 3.0));
     out->state[i] = kOwned;
     out->owned = 1;
     return;
@@ -240,7 +275,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           for (int i = r.own_begin; i < r.own_end; ++i, v += vdx) {
             if (state[i] == kOwned) { ++out->overlapping; continue; }
             state[i] = kOwned;
-            row[i] = glm::max(v, glm::vec3(0.0f));  // rounding must not make light negative
+            row[i] = non_negative(v);  // rounding must not make light negative
           }
         } else if (shader.color_texture_only()) {
           // L = tex(uv) * A + SelfLum, with uv and A stepped linearly along the row.
@@ -250,14 +285,14 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
             if (state[i] == kOwned) { ++out->overlapping; continue; }
             state[i] = kOwned;
-            row[i] = glm::max(shader.sample_color(uv) * a + self, glm::vec3(0.0f));
+            row[i] = non_negative(shader.sample_color(uv) * a + self);
           }
         } else {
           double b1 = pl.b1(r.own_begin + 0.5, cy), b2 = pl.b2(r.own_begin + 0.5, cy);
           for (int i = r.own_begin; i < r.own_end; ++i, b1 += pl.b1x, b2 += pl.b2x) {
             if (state[i] == kOwned) { ++out->overlapping; continue; }
             state[i] = kOwned;
-            row[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+            row[i] = non_negative(shader.eval(b1, b2));
           }
         }
       }
@@ -293,7 +328,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
         if (out->state[i] != kEmpty) continue;
         out->state[i] = kEdge;
         ++out->edge;
-        out->value[i] = glm::max(shader.eval(b1, b2), glm::vec3(0.0f));
+        out->value[i] = non_negative(shader.eval(b1, b2));
       }
   }
 }
