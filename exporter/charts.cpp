@@ -8,6 +8,8 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 namespace lumitex {
@@ -348,10 +350,42 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
   const double cos_cone = std::cos(settings.cone_degrees * M_PI / 180.0);
   std::vector<uint8_t> assigned(members.size(), 0);
   std::vector<uint32_t> stamp(members.size(), 0);  // last seed that tried a triangle
-  uint32_t seed_id = 0;
 
-  for (size_t seed = 0; seed < members.size(); ++seed) {
-    if (assigned[seed]) continue;
+  // Growth never leaves a connected component of the adjacency, so components
+  // grow in parallel, each with its seeds in the serial order; the charts are
+  // then put in the order of their seeds, as one serial loop would make them.
+  // `assigned` and `stamp` are shared: a component touches only its own entries.
+  std::vector<uint32_t> component(members.size(), UINT32_MAX);
+  uint32_t n_comp = 0;
+  {
+    std::vector<uint32_t> stack;
+    for (uint32_t i = 0; i < members.size(); ++i) {
+      if (component[i] != UINT32_MAX) continue;
+      component[i] = n_comp;
+      stack.assign(1, i);
+      while (!stack.empty()) {
+        const uint32_t t = stack.back();
+        stack.pop_back();
+        for (uint32_t k = adj.offsets[t]; k < adj.offsets[t + 1]; ++k)
+          if (component[adj.neighbours[k]] == UINT32_MAX) {
+            component[adj.neighbours[k]] = n_comp;
+            stack.push_back(adj.neighbours[k]);
+          }
+      }
+      ++n_comp;
+    }
+  }
+  std::vector<uint32_t> comp_start(size_t(n_comp) + 1, 0), comp_members(members.size());
+  for (uint32_t c : component) ++comp_start[size_t(c) + 1];
+  for (size_t c = 0; c < n_comp; ++c) comp_start[c + 1] += comp_start[c];
+  {
+    std::vector<uint32_t> fill(comp_start.begin(), comp_start.end() - 1);
+    for (uint32_t i = 0; i < members.size(); ++i) comp_members[fill[component[i]]++] = i;  // ascending in each
+  }
+
+  // One chart from `seed`, which no chart holds yet; seed_id counts the
+  // component's growth attempts (the stamps' marks).
+  auto grow = [&](size_t seed, uint32_t& seed_id, size_t* overlap_splits) {
     ++seed_id;
     const glm::dvec3 n = normals[seed];
     // Basis of the projection plane: t along the axis least aligned with n.
@@ -439,7 +473,7 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
       for (uint32_t t : local) assigned[t] = 0;  // grow again, checked
       ++seed_id;
     }
-    if (stopped_by_overlap && stats) ++stats->overlap_splits;
+    if (stopped_by_overlap) ++*overlap_splits;
     Chart c;
     // Triangles in surface order inside the chart, with their corners.
     std::vector<uint32_t> order(local.size());
@@ -451,8 +485,30 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
       for (int k = 0; k < 3; ++k) c.corners_m.push_back(corners[3 * j + k]);
     }
     normalize_chart(c);
-    charts.push_back(std::move(c));
+    return c;
+  };
+
+  struct Grown { std::vector<std::pair<uint32_t, Chart>> charts; size_t overlap_splits = 0; };
+  std::vector<Grown> grown(n_comp);
+  tbb::parallel_for(tbb::blocked_range<uint32_t>(0, n_comp), [&](const tbb::blocked_range<uint32_t>& r) {
+    for (uint32_t comp = r.begin(); comp != r.end(); ++comp) {
+      uint32_t seed_id = 0;
+      for (uint32_t k = comp_start[comp]; k < comp_start[comp + 1]; ++k) {
+        const uint32_t seed = comp_members[k];
+        if (assigned[seed]) continue;
+        grown[comp].charts.emplace_back(seed, grow(seed, seed_id, &grown[comp].overlap_splits));
+      }
+    }
+  });
+  std::vector<std::pair<uint32_t, uint32_t>> order;  // (seed, component), one per chart
+  for (uint32_t comp = 0; comp < n_comp; ++comp) {
+    for (const auto& sc : grown[comp].charts) order.push_back({sc.first, comp});
+    if (stats) stats->overlap_splits += grown[comp].overlap_splits;
   }
+  std::sort(order.begin(), order.end());
+  std::vector<size_t> next(n_comp, 0);
+  charts.reserve(charts.size() + order.size());
+  for (const auto& o : order) charts.push_back(std::move(grown[o.second].charts[next[o.second]++].second));
 }
 
 std::vector<Chart> build_charts(const Scene& scene, const Surface& surface, const ChartSettings& settings,

@@ -1,9 +1,12 @@
 // The luminance formula against hand-computed values, for both sides and with
 // textured color, ktd and SelfLum; and whole-chart bakes of known scenes.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
+#include <numeric>
 #include <tuple>
 
 #include "exporter/bake.h"
@@ -121,6 +124,77 @@ TEST(Texture, BilinearAndWrapModes) {
   EXPECT_NEAR(sample_texture(t, {1.75f, 0.5f}, 0).r, 0.0f, 1e-6);
   // The top mip level is the mean.
   EXPECT_NEAR(sample_texture(t, {0.3f, 0.5f}, 10).r, 0.5f, 1e-6);
+}
+
+TEST(Charts, ComponentsGrowInParallelInTheSerialOrder) {
+  // 30 separate pieces, their triangles interleaved in the primitive: spiral
+  // ramps of 1.5 turns (nearly flat, so the cone lets growth go round until the
+  // projection overlaps itself and the chart is grown again, checked), cubes
+  // (six charts each) and flat grids. Chart growth runs the connected
+  // components in parallel; the charts must be those of one serial loop over
+  // the seeds in order: each chart's first triangle is the smallest not in an
+  // earlier chart, and 1 and 2 threads give the same charts.
+  std::vector<glm::dvec3> pos;
+  std::vector<std::array<uint32_t, 3>> tris;
+  auto quad = [&](uint32_t a, uint32_t b, uint32_t c, uint32_t d) { tris.push_back({a, b, c}); tris.push_back({a, c, d}); };
+  for (int piece = 0; piece < 30; ++piece) {
+    const glm::dvec3 o(10.0 * piece, 0, 0);
+    const uint32_t base = uint32_t(pos.size());
+    if (piece % 3 == 0) {
+      const int steps = 36;  // 24 a turn
+      for (int j = 0; j <= steps; ++j) {
+        const double a = j * 2 * M_PI / 24, z = 0.02 * j / 24;
+        pos.push_back(o + glm::dvec3(std::cos(a), std::sin(a), z));
+        pos.push_back(o + glm::dvec3(2 * std::cos(a), 2 * std::sin(a), z));
+      }
+      for (int j = 0; j < steps; ++j) quad(base + 2 * j, base + 2 * j + 1, base + 2 * j + 3, base + 2 * j + 2);
+    } else if (piece % 3 == 1) {
+      for (int k = 0; k < 8; ++k) pos.push_back(o + glm::dvec3(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+      const int f[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+      for (const auto& q : f) quad(base + q[0], base + q[1], base + q[2], base + q[3]);
+    } else {
+      for (int y = 0; y <= 4; ++y)
+        for (int x = 0; x <= 4; ++x) pos.push_back(o + glm::dvec3(0.5 * x, 0.5 * y, 0));
+      for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 4; ++x) quad(base + 5 * y + x, base + 5 * y + x + 1, base + 5 * y + x + 6, base + 5 * y + x + 5);
+    }
+  }
+  // Interleave the pieces: a fixed permutation of the triangles.
+  std::vector<uint32_t> perm(tris.size());
+  std::iota(perm.begin(), perm.end(), 0u);
+  uint64_t rng = 7;
+  for (size_t i = perm.size(); i > 1; --i) {
+    rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+    std::swap(perm[i - 1], perm[size_t(rng >> 33) % i]);
+  }
+  std::vector<uint32_t> idx;
+  for (uint32_t t : perm) idx.insert(idx.end(), tris[t].begin(), tris[t].end());
+  Scene s = test::one_primitive_scene(pos, idx, std::vector<glm::vec3>(pos.size(), glm::vec3(100.0f)));
+  Surface surf = collect_surface(s);
+  auto charts_with = [&](int threads, ChartStats* cs) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    return build_charts(s, surf, ChartSettings(), cs);
+  };
+  ChartStats one_stats, two_stats;
+  const std::vector<Chart> one = charts_with(1, &one_stats), two = charts_with(2, &two_stats);
+  EXPECT_GT(one_stats.overlap_splits, 0u) << "no ramp was grown again";
+  EXPECT_EQ(one_stats.overlap_splits, two_stats.overlap_splits);
+  EXPECT_GE(one.size(), 10u * 2 + 10u * 6 + 10u);  // a ramp makes two charts or more
+  ASSERT_EQ(one.size(), two.size());
+  std::vector<uint8_t> taken(surf.triangles.size(), 0);
+  uint32_t smallest_free = 0;
+  for (size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].triangles, two[i].triangles) << "chart " << i;
+    EXPECT_EQ(one[i].corners_m, two[i].corners_m) << "chart " << i;
+    ASSERT_FALSE(one[i].triangles.empty());
+    while (smallest_free < taken.size() && taken[smallest_free]) ++smallest_free;
+    EXPECT_EQ(one[i].triangles.front(), smallest_free) << "chart " << i << " does not start at the next free seed";
+    for (uint32_t t : one[i].triangles) {
+      EXPECT_FALSE(taken[t]) << "triangle " << t << " in two charts";
+      taken[t] = 1;
+    }
+  }
+  EXPECT_EQ(std::count(taken.begin(), taken.end(), uint8_t(1)), std::ptrdiff_t(taken.size()));
 }
 
 TEST(Bake, ChartTexelsMatchTheInterpolatedFormula) {
