@@ -75,9 +75,12 @@ glm::vec3 ToneMapper::map(const glm::vec3& rgb) const {
   switch (op) {
     case ToneOperator::Reinhard: {
       // Compress the luminance, keep the chromaticity: rgb * Ld / Y.
+      // map_y(y) / y with one division, not three: ls (1 + ls / lw^2) / (1 + ls) / y
+      // = scale (1 + ls / lw^2) / (1 + ls); 1 / lw^2 does not depend on the texel.
       double y = luminance_y(rgb);
       if (!(y > 0)) return glm::vec3(0.0f);
-      return rgb * float(map_y(y) / y);
+      const double ls = scale * y, lw = scale * white_nits, inv_lw2 = 1.0 / (lw * lw);
+      return rgb * float(scale * (1.0 + ls * inv_lw2) / (1.0 + ls));
     }
     case ToneOperator::Ward:
     case ToneOperator::Linear: return rgb * float(scale);
