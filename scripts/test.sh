@@ -80,6 +80,15 @@ if [ "${LUMITEX_SKIP_SANITIZERS:-0}" != 1 ]; then
   rm -rf build-asan
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLUMITEX_SANITIZE=ON -DLUMITEX_BENCH=OFF >/dev/null
   cmake --build build-asan -j "$jobs" 2>&1 | grep -vE '^\[ *[0-9]+%\]' >&2 || true
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  # intercept_tls_get_addr=0: GCC 12's sanitizer runtime takes a dynamic TLS
+  # block (the OpenImageIO module's, dlopen'd for JPEG/WebP) that malloc placed
+  # 16 bytes past a page boundary for a glibc <= 2.24 header, reads the two
+  # words before it as the block's start and size, and LeakSanitizer's tracer
+  # then dies scanning that range at exit ("Tracer caught signal 11"), about
+  # one run in 256 (google/sanitizers#1322; GCC 14 looks the block up in the
+  # allocator instead); it failed Writers.JpegAndWebpAtlases in CI once. Off,
+  # the dynamic TLS blocks are not scanned for roots; lumitex's own
+  # thread_locals are static TLS, and are.
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE 'blender|browser' "$@"
 fi
