@@ -12,6 +12,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include "exporter/groups.h"
+
 namespace lumitex {
 
 namespace {
@@ -375,13 +377,7 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
       ++n_comp;
     }
   }
-  std::vector<uint32_t> comp_start(size_t(n_comp) + 1, 0), comp_members(members.size());
-  for (uint32_t c : component) ++comp_start[size_t(c) + 1];
-  for (size_t c = 0; c < n_comp; ++c) comp_start[c + 1] += comp_start[c];
-  {
-    std::vector<uint32_t> fill(comp_start.begin(), comp_start.end() - 1);
-    for (uint32_t i = 0; i < members.size(); ++i) comp_members[fill[component[i]]++] = i;  // ascending in each
-  }
+  const Groups by_comp = group_by_label(component, n_comp);  // triangles ascending in each
 
   // One chart from `seed`, which no chart holds yet; seed_id counts the
   // component's growth attempts (the stamps' marks).
@@ -493,8 +489,8 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, n_comp), [&](const tbb::blocked_range<uint32_t>& r) {
     for (uint32_t comp = r.begin(); comp != r.end(); ++comp) {
       uint32_t seed_id = 0;
-      for (uint32_t k = comp_start[comp]; k < comp_start[comp + 1]; ++k) {
-        const uint32_t seed = comp_members[k];
+      for (uint32_t k = by_comp.offsets[comp]; k < by_comp.offsets[comp + 1]; ++k) {
+        const uint32_t seed = by_comp.members[k];
         if (assigned[seed]) continue;
         grown[comp].charts.emplace_back(seed, grow(seed, seed_id, &grown[comp].overlap_splits));
       }

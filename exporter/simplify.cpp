@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include "exporter/groups.h"
 #include "exporter/pipeline.h"
 
 namespace lumitex {
@@ -90,7 +91,7 @@ public:
         uint32_t a = find(t.w[0]), b = find(t.w[k]);
         if (a != b) parent[std::max(a, b)] = std::min(a, b);
       }
-    std::vector<uint32_t> comp_of(n_welded_), comp_offset, comp_vertices(n_welded_);
+    std::vector<uint32_t> comp_of(n_welded_);
     uint32_t n_comp = 0;
     std::vector<uint32_t> id_of_root(n_welded_, UINT32_MAX);
     for (uint32_t v = 0; v < n_welded_; ++v) {
@@ -98,18 +99,12 @@ public:
       if (id_of_root[r] == UINT32_MAX) id_of_root[r] = n_comp++;
       comp_of[v] = id_of_root[r];
     }
-    comp_offset.assign(n_comp + 1, 0);
-    for (uint32_t v = 0; v < n_welded_; ++v) ++comp_offset[comp_of[v] + 1];
-    for (uint32_t c = 0; c < n_comp; ++c) comp_offset[c + 1] += comp_offset[c];
-    {
-      std::vector<uint32_t> fill(comp_offset.begin(), comp_offset.end() - 1);
-      for (uint32_t v = 0; v < n_welded_; ++v) comp_vertices[fill[comp_of[v]]++] = v;
-    }
+    const Groups by_comp = group_by_label(comp_of, n_comp);  // vertices ascending in each
     std::vector<double> deviation(n_comp, 0.0);
     tbb::parallel_for(uint32_t(0), n_comp, [&](uint32_t c) {
       for (int pass = 0; pass < 12; ++pass) {
         size_t done = 0;
-        for (uint32_t k = comp_offset[c]; k < comp_offset[c + 1]; ++k) done += try_collapse(comp_vertices[k], &deviation[c]);
+        for (uint32_t k = by_comp.offsets[c]; k < by_comp.offsets[c + 1]; ++k) done += try_collapse(by_comp.members[k], &deviation[c]);
         if (done == 0) break;
       }
     });

@@ -1,0 +1,27 @@
+// Indices grouped by a label, as compressed rows: group g holds
+// members[offsets[g] .. offsets[g + 1]), in ascending index order.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace lumitex {
+
+struct Groups {
+  std::vector<uint32_t> offsets;  // n_groups + 1
+  std::vector<uint32_t> members;  // label.size()
+};
+
+// label[i] < n_groups for every i.
+inline Groups group_by_label(const std::vector<uint32_t>& label, uint32_t n_groups) {
+  Groups g;
+  g.offsets.assign(size_t(n_groups) + 1, 0);
+  g.members.resize(label.size());
+  for (uint32_t l : label) ++g.offsets[size_t(l) + 1];
+  for (size_t c = 0; c < n_groups; ++c) g.offsets[c + 1] += g.offsets[c];
+  std::vector<uint32_t> fill(g.offsets.begin(), g.offsets.end() - 1);
+  for (uint32_t i = 0; i < label.size(); ++i) g.members[fill[label[i]]++] = i;
+  return g;
+}
+
+}  // namespace lumitex
