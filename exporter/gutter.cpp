@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cstdint>
 
+#include "exporter/scratch.h"
+
 namespace lumitex {
 
 namespace {
 
-// Per-thread buffers, kept between charts so a chart allocates nothing.
+// Per-thread buffers, kept between charts so a chart allocates nothing (up to
+// kKeptChartTexels: a larger chart's go back when it is done).
 struct GutterScratch {
   std::vector<int32_t> near_row;  // w*h: the row of the nearest baked texel in the texel's column
   std::vector<int32_t> below;     // w: the nearest baked row at or below, during the upward scan
@@ -104,6 +107,7 @@ void fill_gutter(uint8_t* rgb, int stride, int x0, int y0, int w, int h, const s
       a = b;
     }
   }
+  if (n > kKeptChartTexels) s = GutterScratch();
 }
 
 }  // namespace lumitex

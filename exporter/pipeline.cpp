@@ -16,6 +16,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "exporter/scratch.h"
+
 namespace lumitex {
 
 namespace {
@@ -202,7 +204,6 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   // chart cost an allocation, its page faults and a clear of 12 bytes a texel.
   // Charts above kKeptChartTexels give theirs back (after their counts are
   // added), so the threads hold at most 3.4 MB each.
-  constexpr size_t kKeptChartTexels = size_t(1) << 18;
   tbb::enumerable_thread_specific<ChartTexels> scratch;
   tbb::parallel_for(size_t(0), n_atlases, [&](size_t a) {
     {

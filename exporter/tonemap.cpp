@@ -76,7 +76,8 @@ glm::vec3 ToneMapper::map(const glm::vec3& rgb) const {
     case ToneOperator::Reinhard: {
       // Compress the luminance, keep the chromaticity: rgb * Ld / Y.
       // map_y(y) / y with one division, not three: ls (1 + ls / lw^2) / (1 + ls) / y
-      // = scale (1 + ls / lw^2) / (1 + ls); 1 / lw^2 does not depend on the texel.
+      // = scale (1 + ls / lw^2) / (1 + ls). 1 / lw^2 is worked out per call but
+      // from the mapper alone, so its division is off the texel's dependency chain.
       double y = luminance_y(rgb);
       if (!(y > 0)) return glm::vec3(0.0f);
       const double ls = scale * y, lw = scale * white_nits, inv_lw2 = 1.0 / (lw * lw);

@@ -97,8 +97,8 @@ std::string OutputDir::final_names(const std::string& message) const {
 Status OutputDir::commit(const std::vector<std::string>& inputs) {
   std::error_code ec;
   // Each file is asked for its identity once: a scene with 10,000 textures and
-  // 70 outputs made 0.7-2.8 M stat calls here
-  // (0.4-3 s) when every pair was compared.
+  // 70 outputs made 0.7-2.8 M stat calls here (0.4-3 s) when every pair was
+  // compared.
   std::set<std::pair<dev_t, ino_t>> input_ids;
   struct stat st;
   for (const std::string& in : inputs)
