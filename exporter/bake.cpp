@@ -228,7 +228,8 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
   out->width = W;
   out->height = H;
   // Every texel is written before it leaves kEmpty, so the values need no
-  // clearing (whole 2 M exports 1-8 % faster, docs/BENCHMARKS.md).
+  // clearing (whole 2 M exports 1-8 % faster, docs/BENCHMARKS.md), and growing
+  // them writes nothing (UninitializedAllocator).
   out->value.resize(size_t(W) * H);
   out->state.assign(size_t(W) * H, kEmpty);
   out->owned = out->edge = out->degenerate_uv = out->overlapping = 0;

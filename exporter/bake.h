@@ -10,6 +10,7 @@
 #include "exporter/charts.h"
 #include "exporter/falsecolor.h"
 #include "exporter/raster.h"
+#include "exporter/scratch.h"
 #include "exporter/shading.h"
 #include "exporter/tonemap.h"
 
@@ -26,7 +27,9 @@ std::vector<FixedTriangle> chart_triangles_fixed(const Chart& chart);
 // an empty texel's value is whatever an earlier chart left there.
 struct ChartTexels {
   int width = 0, height = 0;
-  std::vector<glm::vec3> value;   // nits (or lux for false colour of illuminance); read only where state != kEmpty
+  // nits (or lux for false colour of illuminance); read only where state !=
+  // kEmpty, so never cleared (a fresh large chart's pages are not written twice)
+  std::vector<glm::vec3, UninitializedAllocator<glm::vec3>> value;
   std::vector<uint8_t> state;     // kEmpty, kOwned, kEdge
   uint64_t owned = 0, edge = 0, degenerate_uv = 0, overlapping = 0;
 };
