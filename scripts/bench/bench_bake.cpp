@@ -33,6 +33,7 @@
 #include <tbb/parallel_for.h>
 
 #include "exporter/pipeline.h"
+#include "exporter/scratch.h"
 #include "formats/gltf_reader.h"
 #include "formats/image_io.h"
 
@@ -275,7 +276,8 @@ static int kernel(const std::string& path, double tpm, int threads) {
   // The kernel alone: rasterize and evaluate the luminance of every texel, as
   // the export runs it (exporter/pipeline.cpp): each thread bakes chart after
   // chart into one ChartTexels it keeps, so a small chart's texels stay in its
-  // cache. Best of LUMITEX_BENCH_REPS (default 3) repetitions.
+  // cache, and gives a chart's buffers back above kKeptChartTexels. Best of
+  // LUMITEX_BENCH_REPS (default 3) repetitions.
   const char* reps_env = std::getenv("LUMITEX_BENCH_REPS");  // more repetitions, for a profiler
   const int reps = reps_env ? std::max(1, std::atoi(reps_env)) : 3;
   tbb::enumerable_thread_specific<ChartTexels> scratch;
@@ -288,6 +290,7 @@ static int kernel(const std::string& path, double tpm, int threads) {
       ChartTexels& tx = scratch.local();
       bake_chart_values(s, surf, charts[i], BakeQuantity::Luminance, &tx);
       count += tx.owned + tx.edge;
+      if (tx.value.capacity() > kKeptChartTexels) tx = ChartTexels();
     });
     best_bake = std::min(best_bake, now_s() - t0);
     baked = count;
