@@ -32,7 +32,9 @@ for scene in spot_room indirect_room; do
   out="$work/${scene}_export"
   node "$repo/tests/gltf_validate.js" "$out/scene.glb" "$out/scene.vertexcolor.glb"
   head -c 15 <(gzip -dc "$out/scene.wrz") | grep -q "^#VRML V2.0 utf8" || { echo "FAIL: $out/scene.wrz is not VRML97"; exit 1; }
-  grep -q "lumitex export: .* refining the illumination map (pass 0)" "$work/${scene}_export.log" \
+  # The add-on prints the latest stage every 0.2 s, so a fast machine can skip
+  # a short pass (pass 0 was missed once): any pass shows the progress.
+  grep -qE "lumitex export: .* refining the illumination map \(pass [0-9]+\)" "$work/${scene}_export.log" \
     || { echo "FAIL: no progress lines in $work/${scene}_export.log"; exit 1; }
 done
 run spot_room unlit
