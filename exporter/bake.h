@@ -35,6 +35,12 @@ struct ChartTexels {
 };
 enum TexelState : uint8_t { kEmpty = 0, kOwned = 1, kEdge = 2 };
 
+// After a chart: its buffers go back if it was larger than kKeptChartTexels,
+// so a thread keeps a few MB for the next chart, not the largest chart's.
+inline void give_back_if_large(ChartTexels& tx) {
+  if (tx.value.capacity() > kKeptChartTexels) tx = ChartTexels();
+}
+
 void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& chart, BakeQuantity quantity,
                        ChartTexels* out);
 

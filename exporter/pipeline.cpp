@@ -16,8 +16,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include "exporter/scratch.h"
-
 namespace lumitex {
 
 namespace {
@@ -227,7 +225,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
       edge += tx.edge;
       degenerate_uv += tx.degenerate_uv;
       overlapping += tx.overlapping;
-      if (tx.value.capacity() > kKeptChartTexels) tx = ChartTexels();  // a rare large chart's buffers go back
+      give_back_if_large(tx);  // a rare large chart's buffers go back
     });
     AtlasImage img;
     img.index = int(a);

@@ -33,7 +33,6 @@
 #include <tbb/parallel_for.h>
 
 #include "exporter/pipeline.h"
-#include "exporter/scratch.h"
 #include "formats/gltf_reader.h"
 #include "formats/image_io.h"
 
@@ -290,7 +289,7 @@ static int kernel(const std::string& path, double tpm, int threads) {
       ChartTexels& tx = scratch.local();
       bake_chart_values(s, surf, charts[i], BakeQuantity::Luminance, &tx);
       count += tx.owned + tx.edge;
-      if (tx.value.capacity() > kKeptChartTexels) tx = ChartTexels();
+      give_back_if_large(tx);
     });
     best_bake = std::min(best_bake, now_s() - t0);
     baked = count;
