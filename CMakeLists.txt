@@ -122,7 +122,7 @@ set_target_properties(extern_draco PROPERTIES CXX_VISIBILITY_PRESET hidden VISIB
 target_compile_options(extern_draco PRIVATE ${LUMITEX_WARNINGS})
 
 # The thin CLI: options (a library, so tests parse command lines too) and main.
-add_library(lumitex_cli STATIC cli/options.cpp)
+add_library(lumitex_cli STATIC cli/options.cpp cli/malloc_policy.cpp)
 target_link_libraries(lumitex_cli PUBLIC lumitex_engine)
 target_compile_options(lumitex_cli PRIVATE ${LUMITEX_WARNINGS})
 add_executable(lumitex cli/main.cpp)

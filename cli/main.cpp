@@ -10,6 +10,7 @@
 #include <pthread.h>
 #include <unistd.h>
 
+#include "cli/malloc_policy.h"
 #include "cli/options.h"
 #include "formats/export_job.h"
 #include "formats/output_dir.h"
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
   if (o.help) { std::cout << help_text(); return kExitOk; }
   if (o.version) { std::cout << "lumitex 0.1.0\n"; return kExitOk; }
   use_huge_pages(argv);  // before any thread exists
+  keep_freed_memory_for_reuse();
   handle_interrupts();
 
   if (o.command == "tonemap") {

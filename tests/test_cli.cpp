@@ -2,8 +2,13 @@
 // input errors exit 1 and leave no output; --help documents every option.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
+#include "cli/malloc_policy.h"
 #include "cli/options.h"
 #include "tests/test_util.h"
 
@@ -159,4 +164,49 @@ TEST(Cli, RunsItselfOnceMoreWithHugePagesForMalloc) {
   std::string a = test::slurp(on + "/o/scene.glb"), b = test::slurp(off + "/o/scene.glb");
   EXPECT_FALSE(a.empty());
   EXPECT_EQ(a, b);
+}
+
+namespace {
+
+// Page faults taken writing a fresh 24 MiB block, just after a block of that
+// size was allocated, written and freed: the process's exit code (at most 255).
+[[noreturn]] void exit_with_faults_on_a_second_block() {
+  const size_t bytes = size_t(24) << 20;
+  auto write_pages = [&](void* p) {
+    for (size_t i = 0; i < bytes; i += 4096) static_cast<volatile char*>(p)[i] = 1;
+  };
+  void* a = std::malloc(bytes);
+  write_pages(a);
+  std::free(a);
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  void* b = std::malloc(bytes);
+  write_pages(b);
+  getrusage(RUSAGE_SELF, &after);
+  std::free(b);
+  const long faults = after.ru_minflt - before.ru_minflt;
+  std::fprintf(stderr, "faults: %ld\n", faults);
+  std::_Exit(int(std::min(faults, 255L)));
+}
+
+}  // namespace
+
+// cli/main.cpp keeps freed memory in the process (cli/malloc_policy.h): a block
+// freed and allocated again takes no page faults. Without the policy glibc maps
+// a block this large on its own and unmaps it when freed, so the second one
+// faults in every page again (at least 12 faults even on 2 MiB pages). Each
+// case runs in a freshly started process.
+TEST(Cli, KeepsFreedMemoryForTheNextAllocation) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer's allocator ignores mallopt";
+#else
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(exit_with_faults_on_a_second_block(), [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; }, "faults");
+  EXPECT_EXIT(
+      {
+        if (!keep_freed_memory_for_reuse()) std::_Exit(254);
+        exit_with_faults_on_a_second_block();
+      },
+      [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) <= 2; }, "faults");
+#endif
 }

@@ -1,0 +1,20 @@
+// How lumitex asks glibc's malloc to treat freed memory (cli/main.cpp calls it
+// once, before any thread exists; the engine itself sets no process policy).
+#pragma once
+
+namespace lumitex {
+
+// Freed blocks stay in the process for the next allocation instead of going
+// back to the kernel, so a buffer the export allocates again (a chart's texels,
+// a decoded texture, a mesh's arrays) does not fault in and zero fresh pages:
+// - blocks up to 32 MiB come from malloc's heaps (by default those above a
+//   threshold that starts at 128 KiB are mapped on their own and unmapped when
+//   freed);
+// - a heap's free top is not trimmed below 2 GiB;
+// - a heap grows 64 MiB at a time.
+// The untextured 2 M benchmark went from 8.3-8.5 to 7.5-7.6 s, the paper-scale
+// one from 15.8-16.5 to 15.3 s, peak memory +4-6 % (docs/BENCHMARKS.md,
+// "Freed memory kept"). Returns false if glibc refused a setting.
+bool keep_freed_memory_for_reuse();
+
+}  // namespace lumitex
