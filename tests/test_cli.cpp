@@ -194,8 +194,9 @@ namespace {
 // cli/main.cpp keeps freed memory in the process (cli/malloc_policy.h): a block
 // freed and allocated again takes no page faults. Without the policy glibc maps
 // a block this large on its own and unmaps it when freed, so the second one
-// faults in every page again (at least 12 faults even on 2 MiB pages). Each
-// case runs in a freshly started process.
+// faults in every page again (at least 12 faults even on 2 MiB pages); so it
+// does when the environment names the threshold. Each case runs in a freshly
+// started process.
 TEST(Cli, KeepsFreedMemoryForTheNextAllocation) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "AddressSanitizer's allocator ignores mallopt";
@@ -208,5 +209,13 @@ TEST(Cli, KeepsFreedMemoryForTheNextAllocation) {
         exit_with_faults_on_a_second_block();
       },
       [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) <= 2; }, "faults");
+  // A threshold the user set stands (glibc read it at start; here the default).
+  EXPECT_EXIT(
+      {
+        setenv("GLIBC_TUNABLES", "glibc.malloc.mmap_threshold=131072", 1);
+        keep_freed_memory_for_reuse();
+        exit_with_faults_on_a_second_block();
+      },
+      [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; }, "faults");
 #endif
 }
