@@ -5,7 +5,10 @@
 #include <draco/compression/decode.h>
 #include <draco/mesh/mesh.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 
@@ -48,6 +51,21 @@ bool has_specular_extension(const tinygltf::Material& g) {
 }
 
 // tinygltf hands every image's bytes here; decoding happens later (decode_textures).
+// The whole of a regular, non-empty file.
+bool read_file(const std::string& file, std::vector<uint8_t>* out) {
+  std::FILE* f = std::fopen(file.c_str(), "rb");
+  if (f == nullptr) return false;
+  bool ok = std::fseek(f, 0, SEEK_END) == 0;
+  const long size = ok ? std::ftell(f) : -1;
+  ok = size > 0 && std::fseek(f, 0, SEEK_SET) == 0;
+  if (ok) {
+    out->resize(size_t(size));
+    ok = std::fread(out->data(), 1, out->size(), f) == out->size();
+  }
+  std::fclose(f);
+  return ok;
+}
+
 bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
                       const unsigned char* bytes, int size, void*) {
   image->image.assign(bytes, bytes + size);
@@ -57,12 +75,14 @@ bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::stri
 
 struct Reader {
   std::string path;
+  std::string dir;  // the folder relative URIs start from
   tinygltf::Model model;
   Scene scene;
   std::map<std::pair<int, bool>, int> texture_cache;  // (glTF texture, sRGB) -> Scene texture
   struct PendingTexture {
     int image;  // into model.images
     bool srgb;
+    std::string file;  // an external image's path, read when decoded; empty: the bytes are in model.images
   };
   std::vector<PendingTexture> pending;  // per Scene texture, decoded by decode_textures()
   uint64_t max_memory = uint64_t(8) << 30;
@@ -323,7 +343,17 @@ struct Reader {
                                  sm.minFilter > TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR))
         return Status::error(sw + " has minFilter " + std::to_string(sm.minFilter) + " (glTF allows 9728, 9729, 9984-9987)");
     }
-    if (img.image.empty()) return Status::error(path + ": image '" + name + "' is missing or empty");
+    // An external file (tinygltf left it unread, formats/tinygltf.h) is read
+    // when decoded; here it must exist and hold something.
+    std::string file;
+    if (img.image.empty() && !img.uri.empty() && img.uri.rfind("data:", 0) != 0) {
+      file = dir + "/" + uri_decode(img.uri);
+      struct stat st {};
+      if (::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0) file.clear();
+      if (file.empty()) return Status::error(path + ": image '" + name + "' is missing or empty");
+    } else if (img.image.empty()) {
+      return Status::error(path + ": image '" + name + "' is missing or empty");
+    }
     Texture tex;
     tex.name = name;
     if (t.sampler >= 0) {
@@ -336,7 +366,7 @@ struct Reader {
     }
     int id = int(scene.textures.size());
     scene.textures.push_back(std::move(tex));
-    pending.push_back({source, srgb});
+    pending.push_back({source, srgb, file});
     texture_cache[key] = id;
     return id;
   }
@@ -344,14 +374,20 @@ struct Reader {
   // Decodes every texture the materials use, in parallel, once the geometry
   // says which of their levels a chart can reach: levels finer than that are
   // freed as soon as the chain is built, so memory follows what the export can
-  // show, not the source images' size (docs/ENGINE.md, "Images"). The encoded
-  // bytes are freed after.
+  // show, not the source images' size (docs/ENGINE.md, "Images"). An external
+  // image file is read by the worker that decodes it and freed right after;
+  // embedded images' bytes are freed once all are decoded.
   Status decode_textures() {
     const std::vector<double> uv = texture_uv_per_metre(scene, scene.textures.size());
     std::vector<Status> errors(pending.size());
     tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
       Texture& tex = scene.textures[i];
-      const std::vector<uint8_t>& bytes = model.images[pending[i].image].image;
+      std::vector<uint8_t> file_bytes;
+      if (!pending[i].file.empty() && !read_file(pending[i].file, &file_bytes)) {
+        errors[i] = Status::error(path + ": image '" + tex.name + "' is missing or empty");
+        return;
+      }
+      const std::vector<uint8_t>& bytes = pending[i].file.empty() ? model.images[pending[i].image].image : file_bytes;
       // Decoded at the first level the charts can reach where that needs no
       // full-size level: a JPEG down to 1/8 of its size by the decoder's own
       // scaling, a PNG as that mip level built from bands of rows.
@@ -743,6 +779,7 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
                                  const ReadOptions& opt) {
   Reader r;
   r.path = path;
+  r.dir = dir;
   r.scene.source = path;
   r.max_memory = opt.max_memory_bytes;
   r.opt = opt;
