@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "formats/gltf_reader.h"
+#include "formats/image_io.h"
 #include "tests/test_util.h"
 
 using namespace lumitex;
@@ -267,4 +268,41 @@ TEST(Reader, PercentEncodedUrisNameTheirFiles) {
   j["buffers"][0]["uri"] = "%2E%2E/data%20%231.bin";
   std::ofstream(path) << j.dump();
   expect_error(read_gltf(path), {"leaves the input's folder"});
+}
+
+TEST(Reader, ImageFilesResolveAgainstTheInputsFolderOnly) {
+  // The reader reads external images itself (formats/tinygltf.h): a
+  // percent-encoded URI names its file in the input's folder; a file that is
+  // only in the working folder is missing (tinygltf used to look there too).
+  Case c;
+  std::vector<uint8_t> px(4 * 2 * 3, 200);
+  StatusOr<std::vector<uint8_t>> png = encode_png(4, 2, 3, px.data());
+  ASSERT_TRUE(png.ok());
+  auto write = [&](const std::string& file) {
+    std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(png.value().data()), std::streamsize(png.value().size()));
+  };
+  c.doc.j["images"] = {{{"uri", "tiles%20%231.png"}}};
+  c.doc.j["textures"] = {{{"source", 0}}};
+  int m = c.doc.material({{"name", "tiled"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0}}}});
+  test::add_quad(c.doc, "q", 100.0f, m);
+  write(c.dir + "/tiles #1.png");
+  StatusOr<Scene> r = c.read();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r.value().textures.size(), 1u);
+  EXPECT_EQ(r.value().textures[0].width(), 4);
+  EXPECT_EQ(r.value().textures[0].height(), 2);
+  EXPECT_NE(std::find(r.value().input_files.begin(), r.value().input_files.end(), c.dir + "/tiles #1.png"), r.value().input_files.end());
+
+  const std::string elsewhere = test::temp_dir("ImageOnlyInTheWorkingFolder");
+  write(elsewhere + "/only here.png");
+  c.doc.j["images"][0]["uri"] = "only%20here.png";
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(elsewhere);
+  StatusOr<Scene> missing = c.read();
+  std::filesystem::current_path(cwd);
+  expect_error(std::move(missing), {"only%20here.png", "is missing or empty"});
+  // An empty file is missing too.
+  write(c.dir + "/only here.png");
+  std::ofstream(c.dir + "/only here.png", std::ios::trunc).close();
+  expect_error(c.read(), {"is missing or empty"});
 }
