@@ -50,7 +50,6 @@ bool has_specular_extension(const tinygltf::Material& g) {
   return true;
 }
 
-// tinygltf hands every image's bytes here; decoding happens later (decode_textures).
 // The whole of a regular, non-empty file.
 bool read_file(const std::string& file, std::vector<uint8_t>* out) {
   std::FILE* f = std::fopen(file.c_str(), "rb");
@@ -66,6 +65,8 @@ bool read_file(const std::string& file, std::vector<uint8_t>* out) {
   return ok;
 }
 
+// tinygltf hands every embedded image's bytes here (external files it leaves
+// unread, formats/tinygltf.h); decoding happens later (decode_textures).
 bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
                       const unsigned char* bytes, int size, void*) {
   image->image.assign(bytes, bytes + size);
@@ -346,13 +347,12 @@ struct Reader {
     // An external file (tinygltf left it unread, formats/tinygltf.h) is read
     // when decoded; here it must exist and hold something.
     std::string file;
-    if (img.image.empty() && !img.uri.empty() && img.uri.rfind("data:", 0) != 0) {
-      file = dir + "/" + uri_decode(img.uri);
+    if (img.image.empty()) {
+      const bool external = !img.uri.empty() && img.uri.rfind("data:", 0) != 0;
+      if (external) file = dir + "/" + uri_decode(img.uri);
       struct stat st {};
-      if (::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0) file.clear();
-      if (file.empty()) return Status::error(path + ": image '" + name + "' is missing or empty");
-    } else if (img.image.empty()) {
-      return Status::error(path + ": image '" + name + "' is missing or empty");
+      if (!external || ::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0)
+        return Status::error(path + ": image '" + name + "' is missing or empty");
     }
     Texture tex;
     tex.name = name;

@@ -302,7 +302,6 @@ TEST(Reader, ImageFilesResolveAgainstTheInputsFolderOnly) {
   std::filesystem::current_path(cwd);
   expect_error(std::move(missing), {"only%20here.png", "is missing or empty"});
   // An empty file is missing too.
-  write(c.dir + "/only here.png");
-  std::ofstream(c.dir + "/only here.png", std::ios::trunc).close();
+  std::ofstream(c.dir + "/only here.png", std::ios::binary).close();
   expect_error(c.read(), {"is missing or empty"});
 }
