@@ -12,8 +12,8 @@ namespace lumitex {
 //   freed);
 // - a heap's free top is not trimmed below 2 GiB;
 // - a heap grows 64 MiB at a time.
-// The untextured 2 M benchmark went from 8.2-9.2 to 7.5-7.9 s, the paper-scale
-// one from 15.8-16.9 to 15.4-15.7 s, peak memory +4-5 % (docs/BENCHMARKS.md,
+// The untextured 2 M benchmark went from 8.2-9.6 to 7.5-7.9 s, the paper-scale
+// one from 15.8-16.9 to 15.4-15.7 s, peak memory +1-6 % (docs/BENCHMARKS.md,
 // "Freed memory kept"). A setting the environment already names (GLIBC_TUNABLES
 // or MALLOC_*_) is left as the user set it. Returns false if glibc refused one.
 bool keep_freed_memory_for_reuse();

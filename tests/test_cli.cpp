@@ -166,6 +166,9 @@ TEST(Cli, RunsItselfOnceMoreWithHugePagesForMalloc) {
   EXPECT_EQ(a, b);
 }
 
+// Built into the plain suite only: under the sanitizers malloc is
+// AddressSanitizer's, which has no mallopt settings to test.
+#ifndef LUMITEX_SANITIZED
 namespace {
 
 // Page faults taken writing a fresh 24 MiB block, just after a block of that
@@ -198,9 +201,6 @@ namespace {
 // does when the environment names the threshold. Each case runs in a freshly
 // started process.
 TEST(Cli, KeepsFreedMemoryForTheNextAllocation) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "AddressSanitizer's allocator ignores mallopt";
-#else
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(exit_with_faults_on_a_second_block(), [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; }, "faults");
   EXPECT_EXIT(
@@ -217,5 +217,5 @@ TEST(Cli, KeepsFreedMemoryForTheNextAllocation) {
         exit_with_faults_on_a_second_block();
       },
       [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; }, "faults");
-#endif
 }
+#endif  // LUMITEX_SANITIZED
