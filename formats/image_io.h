@@ -33,10 +33,20 @@ bool encoded_image_size(const std::vector<uint8_t>& bytes, int* width, int* heig
 
 // libdeflate's levels; docs/BENCHMARKS.md, "PNG", has the measurements.
 constexpr int kPngMaxLevel = 12;
-constexpr int kPngDefaultLevel = 7;  // the first level whose atlases are no larger than zlib level 6's
+constexpr int kPngDefaultLevel = 7;  // the first level whose dithered atlases are no larger than zlib level 6's
+// The rows' filter: one for the whole image. Unfiltered rows keep the ordered
+// dither's repeats for deflate's matches; Paeth rows turn texture detail and
+// noise into small residuals. kChoose compresses a sample of rows both ways.
+enum class PngFilter { kChoose, kNone, kPaeth };
 struct PngOptions {
-  int compression_level = kPngDefaultLevel;
+  int compression_level = kPngDefaultLevel;  // of unfiltered rows; Paeth rows at png_paeth_level() of it
+  PngFilter filter = PngFilter::kChoose;
 };
+// The level Paeth-filtered rows are compressed at for a level of unfiltered
+// ones: 1 up to the default 7, then up to 12 at 12. Paeth residuals leave
+// libdeflate's slower levels little to find (levels 1 to 4 save 2-7 % of
+// the bytes for 30-60 % more time), unfiltered dither a lot (1 to 7: 47 %).
+int png_paeth_level(int level);
 
 // Atlas image formats: PNG (lossless), JPEG and WebP (lossy, `quality` 1..100).
 enum class ImageFormat { Png, Jpeg, Webp };

@@ -1,17 +1,22 @@
 // PNG in and out without OpenImageIO. Writing: lumitex's own chunk writer
-// around libdeflate (Debian's libdeflate-dev), rows unfiltered (filter type 0),
-// which compresses the atlases' 8x8 ordered dither best; docs/BENCHMARKS.md,
-// "PNG". Reading: libspng (Debian's libspng-dev), samples as stored (no gamma
+// around libdeflate (Debian's libdeflate-dev), every row unfiltered (type 0:
+// the 8x8 ordered dither of smooth light repeats, and deflate's matches find
+// it) or every row Paeth-filtered (type 4: texture detail and noise), whichever
+// compresses a sample of the rows smaller; docs/BENCHMARKS.md, "PNG".
+// Reading: libspng (Debian's libspng-dev), samples as stored (no gamma
 // applied), the same values OpenImageIO gave.
 #include "formats/png_codec.h"
 
 #include <libdeflate.h>
 #include <spng.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include "formats/image_io.h"
 
@@ -41,8 +46,88 @@ void chunk(std::vector<uint8_t>& o, const char* type, const uint8_t* data, size_
 struct CompressorFree {
   void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
 };
+using Compressor = std::unique_ptr<libdeflate_compressor, CompressorFree>;
+
+// A zlib stream of `raw`, or an empty vector if libdeflate failed.
+std::vector<uint8_t> compress(libdeflate_compressor* c, const std::vector<uint8_t>& raw) {
+  std::vector<uint8_t> z(libdeflate_zlib_compress_bound(c, raw.size()));
+  z.resize(libdeflate_zlib_compress(c, raw.data(), raw.size(), z.data(), z.size()));
+  return z;
+}
+
+// Row y of the image as PNG stores it: the filter-type byte, then the row
+// unfiltered or each byte minus its Paeth predictor from the byte `bpp` to
+// the left (a), the one above (b) and above-left (c), zero outside the image
+// (ISO/IEC 15948, 9.4). Written in 16-bit lanes, so the compiler vectorises it.
+void filter_row(PngFilter f, const uint8_t* px, int y, size_t row, int bpp, uint8_t* out) {
+  const uint8_t* cur = px + size_t(y) * row;
+  if (f == PngFilter::kNone) {
+    out[0] = 0;
+    std::memcpy(out + 1, cur, row);
+    return;
+  }
+  out[0] = 4;
+  uint8_t* o = out + 1;
+  if (y == 0) {  // b = c = 0, so the predictor is a
+    std::memcpy(o, cur, size_t(bpp));
+    for (size_t i = size_t(bpp); i < row; ++i) o[i] = uint8_t(cur[i] - cur[i - bpp]);
+    return;
+  }
+  const uint8_t* up = cur - row;
+  for (int i = 0; i < bpp; ++i) o[i] = uint8_t(cur[i] - up[i]);  // a = c = 0: b
+  const uint8_t* __restrict a = cur;
+  const uint8_t* __restrict b = up + bpp;
+  const uint8_t* __restrict c = up;
+  const uint8_t* __restrict x = cur + bpp;
+  uint8_t* __restrict r = o + bpp;
+  for (size_t i = 0; i < row - size_t(bpp); ++i) {
+    const int16_t ai = a[i], bi = b[i], ci = c[i];
+    int16_t pa = int16_t(bi - ci), pb = int16_t(ai - ci), pc = int16_t(ai + bi - 2 * ci);
+    pa = pa < 0 ? int16_t(-pa) : pa;
+    pb = pb < 0 ? int16_t(-pb) : pb;
+    pc = pc < 0 ? int16_t(-pc) : pc;
+    const int16_t bc = pb <= pc ? bi : ci;
+    r[i] = uint8_t(x[i] - ((pa <= pb && pa <= pc) ? ai : bc));
+  }
+}
+
+// The rows [y0, y1) of each band, filtered, one after the other.
+std::vector<uint8_t> filter_rows(PngFilter f, const uint8_t* px, const std::vector<std::pair<int, int>>& bands,
+                                 size_t row, int bpp) {
+  size_t n = 0;
+  for (auto [y0, y1] : bands) n += size_t(y1 - y0);
+  std::vector<uint8_t> raw(n * (row + 1));
+  uint8_t* out = raw.data();
+  for (auto [y0, y1] : bands)
+    for (int y = y0; y < y1; ++y, out += row + 1) filter_row(f, px, y, row, bpp, out);
+  return raw;
+}
+
+// The rows the filter is chosen on: 8 bands of 8 rows (3 % of a 2048-row
+// atlas), or the whole image if it has at most 128 rows. Band k lies in the
+// k-th eighth of the image, at an offset that steps by the golden ratio's
+// fraction, so the bands do not all meet the same row of a grid of charts
+// (atlases pack charts in power-of-two cells; at the eighths' midpoints every
+// band met a gutter).
+constexpr int kSampleBands = 8, kSampleRows = 8;
+std::vector<std::pair<int, int>> sample_bands(int h) {
+  if (h <= 2 * kSampleBands * kSampleRows) return {{0, h}};
+  std::vector<std::pair<int, int>> bands;
+  const int64_t span = h / kSampleBands - kSampleRows;  // where a band can start in its part
+  for (int k = 0; k < kSampleBands; ++k) {
+    const int64_t offset = (int64_t(k + 1) * 40503 % 65536) * span / 65536;  // 40503 / 2^16: the golden ratio's fraction
+    const int y0 = int(int64_t(k) * h / kSampleBands + offset);
+    bands.push_back({y0, y0 + kSampleRows});
+  }
+  return bands;
+}
 
 }  // namespace
+
+int png_paeth_level(int level) {
+  if (level <= kPngDefaultLevel) return std::min(level, 1);
+  return 1 + (level - kPngDefaultLevel) * (kPngMaxLevel - 1) / (kPngMaxLevel - kPngDefaultLevel);
+}
 
 bool is_png(const uint8_t* b, size_t n) { return n >= 8 && std::memcmp(b, kSignature, 8) == 0; }
 
@@ -100,19 +185,35 @@ StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint
   if (o.compression_level < 0 || o.compression_level > kPngMaxLevel)
     return Status::error("PNG encode: compression level " + std::to_string(o.compression_level) + " is outside 0.." +
                          std::to_string(kPngMaxLevel));
-  // Filter-type byte 0 in front of each row, then the row as it is.
   const size_t row = size_t(w) * channels;
-  std::vector<uint8_t> raw(size_t(h) * (row + 1));
-  for (int y = 0; y < h; ++y) {
-    raw[size_t(y) * (row + 1)] = 0;
-    std::memcpy(&raw[size_t(y) * (row + 1) + 1], px + size_t(y) * row, row);
+  const int level = o.compression_level;
+  // Level 0 stores the rows: a filter would only cost time.
+  PngFilter filter = level == 0 ? PngFilter::kNone : o.filter;
+  Compressor unfiltered, paeth;
+  auto compressor = [&](PngFilter f) {
+    Compressor& c = f == PngFilter::kPaeth ? paeth : unfiltered;
+    if (!c) c.reset(libdeflate_alloc_compressor(f == PngFilter::kPaeth ? png_paeth_level(level) : level));
+    return c.get();
+  };
+  std::vector<uint8_t> z;  // the zlib stream of the filtered rows
+  if (filter == PngFilter::kChoose) {
+    const std::vector<std::pair<int, int>> bands = sample_bands(h);
+    libdeflate_compressor* cn = compressor(PngFilter::kNone);
+    libdeflate_compressor* cp = compressor(PngFilter::kPaeth);
+    if (!cn || !cp) return Status::error("PNG encode: out of memory for the compressor");
+    std::vector<uint8_t> zn = compress(cn, filter_rows(PngFilter::kNone, px, bands, row, channels));
+    std::vector<uint8_t> zp = compress(cp, filter_rows(PngFilter::kPaeth, px, bands, row, channels));
+    if (zn.empty() || zp.empty()) return Status::error("PNG encode: compression failed");
+    filter = zp.size() < zn.size() ? PngFilter::kPaeth : PngFilter::kNone;
+    if (bands.size() == 1) z = std::move(filter == PngFilter::kPaeth ? zp : zn);  // the sample was the image
   }
-  std::unique_ptr<libdeflate_compressor, CompressorFree> c(libdeflate_alloc_compressor(o.compression_level));
-  if (!c) return Status::error("PNG encode: out of memory for the compressor");
-  std::vector<uint8_t> z(libdeflate_zlib_compress_bound(c.get(), raw.size()));
-  const size_t zn = libdeflate_zlib_compress(c.get(), raw.data(), raw.size(), z.data(), z.size());
-  if (zn == 0) return Status::error("PNG encode: compression failed");
-  raw = std::vector<uint8_t>();
+  if (z.empty()) {
+    libdeflate_compressor* c = compressor(filter);
+    if (!c) return Status::error("PNG encode: out of memory for the compressor");
+    z = compress(c, filter_rows(filter, px, {{0, h}}, row, channels));
+    if (z.empty()) return Status::error("PNG encode: compression failed");
+  }
+  const size_t zn = z.size();
 
   static const uint8_t kColourType[5] = {0, 0, 4, 2, 6};  // grey, grey+alpha, RGB, RGBA
   std::vector<uint8_t> out;

@@ -10,9 +10,12 @@
 #include <OpenImageIO/imageio.h>
 #include <zlib.h>
 
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <tuple>
 
 #include "formats/image_io.h"
 #include "formats/png_codec.h"
@@ -50,6 +53,23 @@ std::vector<uint8_t> test_pixels(int w, int h, int nc, unsigned seed) {
       for (int c = 0; c < nc; ++c)
         px[(size_t(y) * w + x) * nc + c] = uint8_t((x * 255 / std::max(1, w - 1) + ((x ^ y) & 7) + (rng() % 3) + 40 * c) & 255);
   return px;
+}
+
+// The filter-type byte of every row of a PNG lumitex wrote (IDAT inflated by zlib).
+std::vector<uint8_t> row_filters(const std::vector<uint8_t>& png, size_t row_bytes, int h) {
+  std::vector<uint8_t> z;
+  for (size_t at = 8; at + 12 <= png.size();) {
+    const size_t n = size_t(png[at]) << 24 | size_t(png[at + 1]) << 16 | size_t(png[at + 2]) << 8 | png[at + 3];
+    if (std::memcmp(&png[at + 4], "IDAT", 4) == 0) z.insert(z.end(), &png[at + 8], &png[at + 8] + n);
+    at += 12 + n;
+  }
+  std::vector<uint8_t> raw(size_t(h) * (row_bytes + 1));
+  uLongf got = uLongf(raw.size());
+  EXPECT_EQ(uncompress(raw.data(), &got, z.data(), uLong(z.size())), Z_OK);
+  EXPECT_EQ(got, raw.size());
+  std::vector<uint8_t> types;
+  for (int y = 0; y < h; ++y) types.push_back(raw[size_t(y) * (row_bytes + 1)]);
+  return types;
 }
 
 // A 16-bit PNG written by OpenImageIO (libpng), in memory: lumitex writes 8-bit only.
@@ -98,14 +118,17 @@ std::vector<uint8_t> palette_png() {
 
 }  // namespace
 
-TEST(Png, EveryChannelCountAndLevelDecodesToThePixelsWritten) {
+TEST(Png, EveryChannelCountLevelAndFilterDecodesToThePixelsWritten) {
   for (int nc = 1; nc <= 4; ++nc)
     for (int level : {0, 1, 6, kPngDefaultLevel, kPngMaxLevel})
-      for (auto [w, h] : {std::pair{1, 1}, std::pair{37, 5}, std::pair{256, 64}}) {
-        SCOPED_TRACE("channels " + std::to_string(nc) + " level " + std::to_string(level) + " " + std::to_string(w) + "x" + std::to_string(h));
+      for (PngFilter filter : {PngFilter::kChoose, PngFilter::kNone, PngFilter::kPaeth})
+      for (auto [w, h] : {std::pair{1, 1}, std::pair{37, 5}, std::pair{256, 64}, std::pair{45, 300}}) {
+        SCOPED_TRACE("channels " + std::to_string(nc) + " level " + std::to_string(level) + " filter " +
+                     std::to_string(int(filter)) + " " + std::to_string(w) + "x" + std::to_string(h));
         std::vector<uint8_t> px = test_pixels(w, h, nc, unsigned(nc * 100 + level));
         PngOptions o;
         o.compression_level = level;
+        o.filter = filter;
         StatusOr<std::vector<uint8_t>> png = encode_png(w, h, nc, px.data(), o);
         ASSERT_TRUE(png.ok()) << png.status().message();
         // libpng, through OpenImageIO, checks every chunk's CRC and the adler32.
@@ -133,14 +156,23 @@ TEST(Png, EveryChannelCountAndLevelDecodesToThePixelsWritten) {
 
 TEST(Png, HigherLevelsAreSmallerAndBadArgumentsAreRefused) {
   std::vector<uint8_t> px = test_pixels(512, 256, 3, 7);
-  size_t last = SIZE_MAX;
+  // Strictly smaller unfiltered; never larger with the filter chosen (levels
+  // 1 to 7 compress Paeth rows at the same level 1).
+  size_t last = SIZE_MAX, last_chosen = SIZE_MAX;
   for (int level : {0, 1, 6, 12}) {
     PngOptions o;
     o.compression_level = level;
+    o.filter = PngFilter::kNone;
     StatusOr<std::vector<uint8_t>> png = encode_png(512, 256, 3, px.data(), o);
     ASSERT_TRUE(png.ok());
     EXPECT_LT(png.value().size(), last) << "level " << level;
     last = png.value().size();
+    o.filter = PngFilter::kChoose;
+    png = encode_png(512, 256, 3, px.data(), o);
+    ASSERT_TRUE(png.ok());
+    EXPECT_LE(png.value().size(), last_chosen) << "level " << level;
+    EXPECT_LE(png.value().size(), last) << "level " << level;
+    last_chosen = png.value().size();
   }
   PngOptions bad;
   bad.compression_level = 13;
@@ -149,6 +181,55 @@ TEST(Png, HigherLevelsAreSmallerAndBadArgumentsAreRefused) {
   EXPECT_NE(r.status().message().find("outside 0..12"), std::string::npos) << r.status().message();
   EXPECT_FALSE(encode_png(0, 4, 3, px.data()).ok());
   EXPECT_FALSE(encode_png(4, 4, 5, px.data()).ok());
+}
+
+// The 8x8 ordered dither of smooth light (what an untextured atlas holds)
+// compresses smaller unfiltered; a smooth texture with sensor-like noise
+// smaller Paeth-filtered. The chosen filter is the one that is smaller on the
+// whole image, on every row, and the output is then that filter's, byte for
+// byte; level 0 stores rows unfiltered.
+TEST(Png, RowsAreFilteredTheWayThatCompressesSmaller) {
+  const int w = 512, h = 512;
+  static const int kBayer[8][8] = {{0, 32, 8, 40, 2, 34, 10, 42},  {48, 16, 56, 24, 50, 18, 58, 26},
+                                   {12, 44, 4, 36, 14, 46, 6, 38},  {60, 28, 52, 20, 62, 30, 54, 22},
+                                   {3, 35, 11, 43, 1, 33, 9, 41},   {51, 19, 59, 27, 49, 17, 57, 25},
+                                   {15, 47, 7, 39, 13, 45, 5, 37},  {63, 31, 55, 23, 61, 29, 53, 21}};
+  std::vector<uint8_t> dithered(size_t(w) * h * 3), textured(dithered.size());
+  std::mt19937 rng(5);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double light = 80.0 + 6.0 * std::sin(x / 150.0 + c) + 4.0 * std::cos(y / 120.0);
+        dithered[(size_t(y) * w + x) * 3 + c] = uint8_t(std::floor(light + (kBayer[y & 7][x & 7] + 0.5) / 64.0));
+        const double tex = 128.0 + 90.0 * std::sin(x / 23.0 + c) * std::cos(y / 31.0) + double(rng() % 5);
+        textured[(size_t(y) * w + x) * 3 + c] = uint8_t(std::lround(tex));
+      }
+  auto encode = [&](const std::vector<uint8_t>& px, PngFilter f, int level) {
+    PngOptions o;
+    o.filter = f;
+    o.compression_level = level;
+    StatusOr<std::vector<uint8_t>> png = encode_png(w, h, 3, px.data(), o);
+    EXPECT_TRUE(png.ok());
+    return png.ok() ? png.value() : std::vector<uint8_t>();
+  };
+  for (auto [px, name, smaller] : {std::tuple{&dithered, "dithered", uint8_t(0)}, std::tuple{&textured, "textured", uint8_t(4)}}) {
+    SCOPED_TRACE(name);
+    const std::vector<uint8_t> none = encode(*px, PngFilter::kNone, kPngDefaultLevel);
+    const std::vector<uint8_t> paeth = encode(*px, PngFilter::kPaeth, kPngDefaultLevel);
+    const std::vector<uint8_t> chosen = encode(*px, PngFilter::kChoose, kPngDefaultLevel);
+    EXPECT_LT(smaller == 0 ? none.size() : paeth.size(), smaller == 0 ? paeth.size() : none.size());
+    EXPECT_EQ(chosen, smaller == 0 ? none : paeth);
+    EXPECT_EQ(row_filters(chosen, size_t(w) * 3, h), std::vector<uint8_t>(h, smaller));
+    EXPECT_EQ(row_filters(encode(*px, PngFilter::kChoose, 0), size_t(w) * 3, h), std::vector<uint8_t>(h, 0));
+  }
+  int last = 0;
+  for (int level = 0; level <= kPngMaxLevel; ++level) {  // from 0 (stored) to 12, never lower for a higher level
+    EXPECT_GE(png_paeth_level(level), last) << level;
+    last = png_paeth_level(level);
+  }
+  EXPECT_EQ(png_paeth_level(0), 0);
+  EXPECT_EQ(png_paeth_level(kPngDefaultLevel), 1);
+  EXPECT_EQ(png_paeth_level(kPngMaxLevel), kPngMaxLevel);
 }
 
 TEST(Png, FilesLumitexDidNotWriteDecodeAsOpenImageIoDecodesThem) {
