@@ -103,13 +103,13 @@ std::vector<uint8_t> filter_rows(PngFilter f, const uint8_t* px, const std::vect
   return raw;
 }
 
-// The rows the filter is chosen on: 8 bands of 8 rows (3 % of a 2048-row
-// atlas), or the whole image if it has at most 128 rows. Band k lies in the
+// The rows the filter is chosen on: 8 bands of 16 rows (6 % of a 2048-row
+// atlas), or the whole image if it has at most 256 rows. Band k lies in the
 // k-th eighth of the image, at an offset that steps by the golden ratio's
 // fraction, so the bands do not all meet the same row of a grid of charts
 // (atlases pack charts in power-of-two cells; at the eighths' midpoints every
 // band met a gutter).
-constexpr int kSampleBands = 8, kSampleRows = 8;
+constexpr int kSampleBands = 8, kSampleRows = 16;
 std::vector<std::pair<int, int>> sample_bands(int h) {
   if (h <= 2 * kSampleBands * kSampleRows) return {{0, h}};
   std::vector<std::pair<int, int>> bands;
@@ -197,15 +197,35 @@ StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint
   };
   std::vector<uint8_t> z;  // the zlib stream of the filtered rows
   if (filter == PngFilter::kChoose) {
-    const std::vector<std::pair<int, int>> bands = sample_bands(h);
     libdeflate_compressor* cn = compressor(PngFilter::kNone);
     libdeflate_compressor* cp = compressor(PngFilter::kPaeth);
     if (!cn || !cp) return Status::error("PNG encode: out of memory for the compressor");
-    std::vector<uint8_t> zn = compress(cn, filter_rows(PngFilter::kNone, px, bands, row, channels));
-    std::vector<uint8_t> zp = compress(cp, filter_rows(PngFilter::kPaeth, px, bands, row, channels));
-    if (zn.empty() || zp.empty()) return Status::error("PNG encode: compression failed");
-    filter = zp.size() < zn.size() ? PngFilter::kPaeth : PngFilter::kNone;
-    if (bands.size() == 1) z = std::move(filter == PngFilter::kPaeth ? zp : zn);  // the sample was the image
+    const std::vector<std::pair<int, int>> bands = sample_bands(h);
+    if (bands.size() == 1) {  // the sample is the image: keep the smaller
+      std::vector<uint8_t> zn = compress(cn, filter_rows(PngFilter::kNone, px, bands, row, channels));
+      std::vector<uint8_t> zp = compress(cp, filter_rows(PngFilter::kPaeth, px, bands, row, channels));
+      if (zn.empty() || zp.empty()) return Status::error("PNG encode: compression failed");
+      filter = zp.size() < zn.size() ? PngFilter::kPaeth : PngFilter::kNone;
+      z = std::move(filter == PngFilter::kPaeth ? zp : zn);
+    } else {
+      // Every other band first, and the rest only if that leaves it within
+      // 25 %. A band's first rows have no rows above them in deflate's
+      // window, which costs unfiltered rows more than Paeth ones: the sample
+      // put Paeth at 0.85-1.06 of its whole-image ratio (docs/BENCHMARKS.md),
+      // so Paeth must win it by 6 %.
+      size_t sn = 0, sp = 0;
+      for (int half = 0; half < 2; ++half) {
+        std::vector<std::pair<int, int>> part;
+        for (size_t k = size_t(half); k < bands.size(); k += 2) part.push_back(bands[k]);
+        const size_t n = compress(cn, filter_rows(PngFilter::kNone, px, part, row, channels)).size();
+        const size_t p = compress(cp, filter_rows(PngFilter::kPaeth, px, part, row, channels)).size();
+        if (n == 0 || p == 0) return Status::error("PNG encode: compression failed");
+        sn += n;
+        sp += p;
+        if (4 * sp < 3 * sn || 4 * sp > 5 * sn) break;
+      }
+      filter = 50 * sp < 47 * sn ? PngFilter::kPaeth : PngFilter::kNone;
+    }
   }
   if (z.empty()) {
     libdeflate_compressor* c = compressor(filter);
