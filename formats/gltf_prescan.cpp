@@ -166,16 +166,4 @@ bool move_draco_indices(const uint8_t* d, size_t n, nlohmann::json& j, std::vect
   return true;
 }
 
-// tinygltf joins the input's folder and a uri and asks for the file; the uri
-// part is a URI reference, so it is percent-decoded here ("scene%20%232.bin"
-// is the file "scene #2.bin"). tinygltf 2.7 would open the encoded name.
-std::string expand_uri(const std::string& joined, void* user_data) {
-  const std::string& dir = *static_cast<const std::string*>(user_data);
-  const std::string prefix = dir.empty() ? std::string() : (dir.back() == '/' ? dir : dir + "/");
-  if (!prefix.empty() && joined.compare(0, prefix.size(), prefix) == 0)
-    return prefix + uri_decode(joined.substr(prefix.size()));
-  return uri_decode(joined);
-}
-
-
 }  // namespace lumitex::prescan

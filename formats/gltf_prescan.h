@@ -25,8 +25,5 @@ Status check_declarations(const std::string& path, const nlohmann::json& j, int6
 // Moves each Draco primitive's indices into its extension (see the .cpp) and
 // writes the file with that JSON into `out`; false when nothing moved.
 bool move_draco_indices(const uint8_t* d, size_t n, nlohmann::json& j, std::vector<uint8_t>* out);
-// tinygltf's ExpandFilePath callback: percent-decodes the uri part of a path
-// joined to the folder `user_data` (a std::string) names.
-std::string expand_uri(const std::string& joined, void* user_data);
 
 }  // namespace lumitex::prescan

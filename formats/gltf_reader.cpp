@@ -799,8 +799,9 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
   }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(keep_image_bytes, nullptr);
-  std::string fs_dir = dir;
-  loader.SetFsCallbacks({&tinygltf::FileExists, &prescan::expand_uri, &tinygltf::ReadWholeFile, &tinygltf::WriteWholeFile, &fs_dir});
+  // tinygltf percent-decodes a buffer's uri once before it opens the file
+  // ("a%2541.bin" is the file "a%41.bin"); its ExpandFilePath leaves the
+  // path as it is.
   std::string err, warn;
   bool ok = false;
   try {

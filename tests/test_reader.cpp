@@ -265,6 +265,16 @@ TEST(Reader, PercentEncodedUrisNameTheirFiles) {
   EXPECT_EQ(r.value().primitives[0].illuminance_front_lux[0], glm::vec3(123.0f));
   EXPECT_NE(std::find(r.value().input_files.begin(), r.value().input_files.end(), c.dir + "/data #1.bin"),
             r.value().input_files.end());
+  // Decoded once: "a%2541.bin" is the file "a%41.bin", not "aA.bin".
+  std::ofstream(c.dir + "/a%41.bin", std::ios::binary).write(reinterpret_cast<const char*>(c.doc.bin.data()),
+                                                             std::streamsize(c.doc.bin.size()));
+  j["buffers"][0]["uri"] = "a%2541.bin";
+  std::ofstream(path) << j.dump();
+  r = read_gltf(path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().primitives[0].illuminance_front_lux[0], glm::vec3(123.0f));
+  std::filesystem::rename(c.dir + "/a%41.bin", c.dir + "/aA.bin");
+  expect_error(read_gltf(path), {"a%41.bin"});
   j["buffers"][0]["uri"] = "%2E%2E/data%20%231.bin";
   std::ofstream(path) << j.dump();
   expect_error(read_gltf(path), {"leaves the input's folder"});
