@@ -283,10 +283,19 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           glm::vec2 uv = uv_0 + float((r.own_begin + 0.5) - pl.x0) * uv_dx + float(cy - pl.y0) * uv_dy;
           glm::vec3 a = a_0 + float((r.own_begin + 0.5) - pl.x0) * a_dx + float(cy - pl.y0) * a_dy;
           const glm::vec3 self = shader.self_luminance();
-          for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
-            if (state[i] == kOwned) { ++out->overlapping; continue; }
-            state[i] = kOwned;
-            row[i] = non_negative(shader.sample_color(uv) * a + self);
+          const TextureSampler& tex = shader.color_sampler();
+          if (tex.inside(uv, uv + float(r.own_end - 1 - r.own_begin) * uv_dx)) {  // no wrap along the span
+            for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
+              if (state[i] == kOwned) { ++out->overlapping; continue; }
+              state[i] = kOwned;
+              row[i] = non_negative(glm::vec3(tex.inside(uv)) * a + self);
+            }
+          } else {
+            for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
+              if (state[i] == kOwned) { ++out->overlapping; continue; }
+              state[i] = kOwned;
+              row[i] = non_negative(shader.sample_color(uv) * a + self);
+            }
           }
         } else {
           double b1 = pl.b1(r.own_begin + 0.5, cy), b2 = pl.b2(r.own_begin + 0.5, cy);

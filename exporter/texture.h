@@ -30,6 +30,18 @@ public:
     const glm::vec4 b = bilinear(b_, uv);
     return a + (b - a) * f_;
   }
+  // True when the uvs from `from` to `to`, and the float steps between them,
+  // read taps a texel or more inside every level: no wrap applies there, and
+  // inside(uv) gives the same floats as (*this)(uv) for them.
+  bool inside(glm::vec2 from, glm::vec2 to) const {
+    return inside(a_, from) && inside(a_, to) && (!two_ || (inside(b_, from) && inside(b_, to)));
+  }
+  glm::vec4 inside(glm::vec2 uv) const {
+    const glm::vec4 a = bilinear_inside(a_, uv);
+    if (!two_) return a;
+    const glm::vec4 b = bilinear_inside(b_, uv);
+    return a + (b - a) * f_;
+  }
 
 private:
   struct Level {
@@ -39,6 +51,13 @@ private:
   };
   static Level level(const TextureLevel& lv, Wrap ws, Wrap wt) { return {lv.texels.data(), lv.width, lv.height, ws, wt}; }
   static glm::vec4 bilinear(const Level& lv, glm::vec2 uv);
+  static glm::vec4 bilinear_inside(const Level& lv, glm::vec2 uv);
+  // x = u w - 0.5 (the tap coordinate bilinear() works out) in [1, w - 2],
+  // and the same for v: a texel of margin for the steps' rounding.
+  static bool inside(const Level& lv, glm::vec2 uv) {
+    const float x = uv.x * float(lv.width) - 0.5f, y = uv.y * float(lv.height) - 0.5f;
+    return x >= 1.0f && x <= float(lv.width - 2) && y >= 1.0f && y <= float(lv.height - 2);
+  }
   friend glm::vec4 sample_level(const TextureLevel& level, Wrap wrap_s, Wrap wrap_t, glm::vec2 uv);
 
   Level a_, b_;
@@ -104,6 +123,18 @@ inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
   const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
   glm::vec4 top = row_a[xa] + (row_a[xb] - row_a[xa]) * tx;
   glm::vec4 bottom = row_b[xa] + (row_b[xb] - row_b[xa]) * tx;
+  return top + (bottom - top) * ty;
+}
+
+// bilinear() where inside(lv, uv) holds: the taps are x0, x0 + 1 and y0, y0 + 1.
+[[gnu::always_inline]] inline glm::vec4 TextureSampler::bilinear_inside(const Level& lv, glm::vec2 uv) {
+  float x = uv.x * float(lv.width) - 0.5f, y = uv.y * float(lv.height) - 0.5f;
+  int x0 = int(x), y0 = int(y);  // x, y >= 1: truncation is floor
+  float tx = x - float(x0), ty = y - float(y0);
+  const glm::vec4* row_a = lv.texels + size_t(y0) * lv.width;
+  const glm::vec4* row_b = row_a + lv.width;
+  glm::vec4 top = row_a[x0] + (row_a[x0 + 1] - row_a[x0]) * tx;
+  glm::vec4 bottom = row_b[x0] + (row_b[x0 + 1] - row_b[x0]) * tx;
   return top + (bottom - top) * ty;
 }
 

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <numeric>
 #include <tuple>
@@ -124,6 +125,41 @@ TEST(Texture, BilinearAndWrapModes) {
   EXPECT_NEAR(sample_texture(t, {1.75f, 0.5f}, 0).r, 0.0f, 1e-6);
   // The top mip level is the mean.
   EXPECT_NEAR(sample_texture(t, {0.3f, 0.5f}, 10).r, 0.5f, 1e-6);
+}
+
+// The bake's span path: where inside(from, to) holds, every uv stepped from
+// `from` as the bake steps it samples the same floats with no wrap as with it,
+// for each wrap mode, one level or two; a span that crosses an edge is not inside.
+TEST(Texture, TapsInsideEveryLevelNeedNoWrap) {
+  Texture t;
+  TextureLevel lv;
+  lv.width = 37;
+  lv.height = 20;
+  for (int i = 0; i < lv.width * lv.height; ++i)
+    lv.texels.push_back(glm::vec4(std::sin(i * 0.37f), std::cos(i * 0.11f), float(i % 7), 1.0f));
+  t.levels.push_back(lv);
+  build_mips(t);
+  int spans_inside = 0;
+  for (Wrap w : {Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat})
+    for (float lod : {0.0f, 0.4f, 1.7f}) {
+      t.wrap_s = t.wrap_t = w;
+      const TextureSampler s(t, lod);
+      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {1.2f, 0.5f}));
+      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.5f, -0.1f}));
+      for (int k = 0; k < 200; ++k) {
+        const glm::vec2 from(0.05f + 0.9f * float(k % 17) / 17.0f, 0.1f + 0.8f * float(k % 13) / 13.0f);
+        const glm::vec2 step(0.0013f * float(k % 5) - 0.002f, 0.0007f * float(k % 3) - 0.0004f);
+        const int n = 20 + k % 60;
+        if (!s.inside(from, from + float(n - 1) * step)) continue;
+        ++spans_inside;
+        glm::vec2 uv = from;
+        for (int i = 0; i < n; ++i, uv += step) {
+          const glm::vec4 a = s(uv), b = s.inside(uv);
+          ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "uv " << uv.x << ", " << uv.y << " lod " << lod;
+        }
+      }
+    }
+  EXPECT_GT(spans_inside, 500);
 }
 
 TEST(Charts, ComponentsGrowInParallelInTheSerialOrder) {
