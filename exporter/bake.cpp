@@ -284,7 +284,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           glm::vec3 a = a_0 + float((r.own_begin + 0.5) - pl.x0) * a_dx + float(cy - pl.y0) * a_dy;
           const glm::vec3 self = shader.self_luminance();
           const TextureSampler& tex = shader.color_sampler();
-          if (tex.inside(uv, uv + float(r.own_end - 1 - r.own_begin) * uv_dx)) {  // no wrap along the span
+          if (tex.inside(uv, uv_dx, r.own_end - r.own_begin)) {  // no wrap along the span
             for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
               if (state[i] == kOwned) { ++out->overlapping; continue; }
               state[i] = kOwned;

@@ -30,11 +30,12 @@ public:
     const glm::vec4 b = bilinear(b_, uv);
     return a + (b - a) * f_;
   }
-  // True when the uvs from `from` to `to`, and the float steps between them,
-  // read taps a texel or more inside every level: no wrap applies there, and
-  // inside(uv) gives the same floats as (*this)(uv) for them.
-  bool inside(glm::vec2 from, glm::vec2 to) const {
-    return inside(a_, from) && inside(a_, to) && (!two_ || (inside(b_, from) && inside(b_, to)));
+  // True when the n uvs from, from + step, ... (each the last plus step, in
+  // floats) read taps inside every level: no wrap applies to them, and
+  // inside(uv) gives the same floats as (*this)(uv) for each.
+  bool inside(glm::vec2 from, glm::vec2 step, int n) const {
+    const glm::vec2 to = from + float(n - 1) * step;
+    return inside(a_, from, to, n) && (!two_ || inside(b_, from, to, n));
   }
   glm::vec4 inside(glm::vec2 uv) const {
     const glm::vec4 a = bilinear_inside(a_, uv);
@@ -52,11 +53,17 @@ private:
   static Level level(const TextureLevel& lv, Wrap ws, Wrap wt) { return {lv.texels.data(), lv.width, lv.height, ws, wt}; }
   static glm::vec4 bilinear(const Level& lv, glm::vec2 uv);
   static glm::vec4 bilinear_inside(const Level& lv, glm::vec2 uv);
-  // x = u w - 0.5 (the tap coordinate bilinear() works out) in [1, w - 2],
-  // and the same for v: a texel of margin for the steps' rounding.
-  static bool inside(const Level& lv, glm::vec2 uv) {
-    const float x = uv.x * float(lv.width) - 0.5f, y = uv.y * float(lv.height) - 0.5f;
-    return x >= 1.0f && x <= float(lv.width - 2) && y >= 1.0f && y <= float(lv.height - 2);
+  // x = u w - 0.5 (the tap coordinate bilinear() works out) within [0, w - 1)
+  // by a margin at both ends of the segment, and the same for v. The steps
+  // are monotonic, so the uvs between stay between the ends but for the
+  // rounding of n additions: below n 2^-25 in a uv under 1, so below
+  // n w 2^-25 texels. The margin is a texel more than twice that.
+  static bool inside(const Level& lv, glm::vec2 from, glm::vec2 to, int n) {
+    const float w = float(lv.width), h = float(lv.height);
+    const float mx = 1.0f + float(n) * w * 0x1p-24f, my = 1.0f + float(n) * h * 0x1p-24f;
+    const float x0 = from.x * w - 0.5f, x1 = to.x * w - 0.5f, y0 = from.y * h - 0.5f, y1 = to.y * h - 0.5f;
+    return std::min(x0, x1) >= mx && std::max(x0, x1) <= w - 1.0f - mx && std::min(y0, y1) >= my &&
+           std::max(y0, y1) <= h - 1.0f - my;
   }
   friend glm::vec4 sample_level(const TextureLevel& level, Wrap wrap_s, Wrap wrap_t, glm::vec2 uv);
 

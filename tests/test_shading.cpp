@@ -144,13 +144,14 @@ TEST(Texture, TapsInsideEveryLevelNeedNoWrap) {
     for (float lod : {0.0f, 0.4f, 1.7f}) {
       t.wrap_s = t.wrap_t = w;
       const TextureSampler s(t, lod);
-      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {1.2f, 0.5f}));
-      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.5f, -0.1f}));
+      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.07f, 0.0f}, 11));   // to u = 1.2
+      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.0f, -0.06f}, 11));  // to v = -0.1
+      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.0f, 0.0f}, 1 << 26));  // no margin is left for so many steps
       for (int k = 0; k < 200; ++k) {
         const glm::vec2 from(0.05f + 0.9f * float(k % 17) / 17.0f, 0.1f + 0.8f * float(k % 13) / 13.0f);
         const glm::vec2 step(0.0013f * float(k % 5) - 0.002f, 0.0007f * float(k % 3) - 0.0004f);
         const int n = 20 + k % 60;
-        if (!s.inside(from, from + float(n - 1) * step)) continue;
+        if (!s.inside(from, step, n)) continue;
         ++spans_inside;
         glm::vec2 uv = from;
         for (int i = 0; i < n; ++i, uv += step) {
