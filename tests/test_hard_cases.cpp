@@ -312,11 +312,10 @@ TEST(HardCases, OneByOneAndHugeSourceTextures) {
     Result r = run(d, "tex1x1");
     expect_within(r, 1.0, 6.0, 12.0, "1x1 texture");
   }
-#ifdef LUMITEX_SANITIZED
-  // 1.3 GB of float texels decoded twice (export, measure): minutes under
-  // AddressSanitizer for nothing the 1x1 case and the plain build do not cover.
-  GTEST_SKIP() << "8192x8192 texture: plain build only";
-#endif
+  // The 8192 x 8192 case in the plain build only: 1.3 GB of float texels
+  // decoded twice (export, measure) take minutes under AddressSanitizer, for
+  // nothing the 1x1 case and the plain build do not cover.
+#ifndef LUMITEX_SANITIZED
   {
     // 8192 x 8192 (a smooth pattern, so its PNG stays small) on a 4 m quad.
     const int n = 8192;
@@ -342,6 +341,7 @@ TEST(HardCases, OneByOneAndHugeSourceTextures) {
     // 0.5 mm wide that the 2 mm texels average away: the maximum is there.
     expect_within(r, 1.0, 2.0, 100.0, "8192x8192 texture");
   }
+#endif
 }
 
 TEST(HardCases, DuplicateVerticesAndNonManifoldEdges) {
