@@ -37,7 +37,6 @@ public:
   glm::vec3 color_factor(int k) const { return factor_[k]; }  // A at corner k
   glm::vec2 uv0(int k) const { return uv0_[k]; }
   glm::vec3 self_luminance() const { return material_->self_lum_nits; }
-  glm::vec3 sample_color(glm::vec2 uv) const { return glm::vec3(sampler_[0](uv)); }
   const TextureSampler& color_sampler() const { return sampler_[0]; }
 
   // Per texture slot: source texels per unit of uv0 area, for the footprint filter.

@@ -24,12 +24,7 @@ class TextureSampler {
 public:
   TextureSampler() = default;
   TextureSampler(const Texture& texture, float lod);
-  glm::vec4 operator()(glm::vec2 uv) const {
-    const glm::vec4 a = bilinear(a_, uv);
-    if (!two_) return a;
-    const glm::vec4 b = bilinear(b_, uv);
-    return a + (b - a) * f_;
-  }
+  glm::vec4 operator()(glm::vec2 uv) const { return sample<false>(uv); }
   // True when the n uvs from, from + step, ... (each the last plus step, in
   // floats) read taps inside every level: no wrap applies to them, and
   // inside(uv) gives the same floats as (*this)(uv) for each.
@@ -37,12 +32,7 @@ public:
     const glm::vec2 to = from + float(n - 1) * step;
     return inside(a_, from, to, n) && (!two_ || inside(b_, from, to, n));
   }
-  glm::vec4 inside(glm::vec2 uv) const {
-    const glm::vec4 a = bilinear_inside(a_, uv);
-    if (!two_) return a;
-    const glm::vec4 b = bilinear_inside(b_, uv);
-    return a + (b - a) * f_;
-  }
+  glm::vec4 inside(glm::vec2 uv) const { return sample<true>(uv); }
 
 private:
   struct Level {
@@ -51,8 +41,17 @@ private:
     Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
   };
   static Level level(const TextureLevel& lv, Wrap ws, Wrap wt) { return {lv.texels.data(), lv.width, lv.height, ws, wt}; }
+  template <bool kInside>
+  glm::vec4 sample(glm::vec2 uv) const {
+    const glm::vec4 a = bilinear<kInside>(a_, uv);
+    if (!two_) return a;
+    const glm::vec4 b = bilinear<kInside>(b_, uv);
+    return a + (b - a) * f_;
+  }
+  // kInside: the caller knows the taps lie inside the level (inside() below),
+  // so no coordinate is brought near the texture and no tap wrapped.
+  template <bool kInside>
   static glm::vec4 bilinear(const Level& lv, glm::vec2 uv);
-  static glm::vec4 bilinear_inside(const Level& lv, glm::vec2 uv);
   // x = u w - 0.5 (the tap coordinate bilinear() works out) within [0, w - 1)
   // by a margin at both ends of the segment, and the same for v. The steps
   // are monotonic, so the uvs between stay between the ends but for the
@@ -112,36 +111,29 @@ inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
 
 // Always inlined: GCC otherwise keeps it a call per texel (9 % more instructions
 // in `lumitex_bench kernel` at 50 texels/m, counted by callgrind).
+template <bool kInside>
 [[gnu::always_inline]] inline glm::vec4 TextureSampler::bilinear(const Level& lv, glm::vec2 uv) {
   using namespace texture_detail;
   // Texel centres sit at (i + 0.5) / n. Repeat modes are periodic, so far-away
   // coordinates are brought near the texture first (keeps float precision and
   // the int conversion in range); clamping needs no such care.
   float u = uv.x, v = uv.y;
-  if (!(std::fabs(u) < 1e4f)) u = lv.wrap_s == Wrap::ClampToEdge ? std::clamp(u, -1.0f, 2.0f) : u - 2.0f * std::floor(0.5f * u);
-  if (!(std::fabs(v) < 1e4f)) v = lv.wrap_t == Wrap::ClampToEdge ? std::clamp(v, -1.0f, 2.0f) : v - 2.0f * std::floor(0.5f * v);
+  if (!kInside && !(std::fabs(u) < 1e4f))
+    u = lv.wrap_s == Wrap::ClampToEdge ? std::clamp(u, -1.0f, 2.0f) : u - 2.0f * std::floor(0.5f * u);
+  if (!kInside && !(std::fabs(v) < 1e4f))
+    v = lv.wrap_t == Wrap::ClampToEdge ? std::clamp(v, -1.0f, 2.0f) : v - 2.0f * std::floor(0.5f * v);
   float x = u * float(lv.width) - 0.5f, y = v * float(lv.height) - 0.5f;
-  int x0 = ifloor(x), y0 = ifloor(y);
+  int x0 = kInside ? int(x) : ifloor(x), y0 = kInside ? int(y) : ifloor(y);  // inside: x, y >= 1
   float tx = x - float(x0), ty = y - float(y0);
-  int xa, xb, ya, yb;
-  wrap_pair(x0, lv.width, lv.wrap_s, &xa, &xb);
-  wrap_pair(y0, lv.height, lv.wrap_t, &ya, &yb);
+  int xa = x0, xb = x0 + 1, ya = y0, yb = y0 + 1;
+  if (!kInside) {
+    wrap_pair(x0, lv.width, lv.wrap_s, &xa, &xb);
+    wrap_pair(y0, lv.height, lv.wrap_t, &ya, &yb);
+  }
   const glm::vec4* row_a = lv.texels + size_t(ya) * lv.width;
   const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
   glm::vec4 top = row_a[xa] + (row_a[xb] - row_a[xa]) * tx;
   glm::vec4 bottom = row_b[xa] + (row_b[xb] - row_b[xa]) * tx;
-  return top + (bottom - top) * ty;
-}
-
-// bilinear() where inside(lv, uv) holds: the taps are x0, x0 + 1 and y0, y0 + 1.
-[[gnu::always_inline]] inline glm::vec4 TextureSampler::bilinear_inside(const Level& lv, glm::vec2 uv) {
-  float x = uv.x * float(lv.width) - 0.5f, y = uv.y * float(lv.height) - 0.5f;
-  int x0 = int(x), y0 = int(y);  // x, y >= 1: truncation is floor
-  float tx = x - float(x0), ty = y - float(y0);
-  const glm::vec4* row_a = lv.texels + size_t(y0) * lv.width;
-  const glm::vec4* row_b = row_a + lv.width;
-  glm::vec4 top = row_a[x0] + (row_a[x0 + 1] - row_a[x0]) * tx;
-  glm::vec4 bottom = row_b[x0] + (row_b[x0 + 1] - row_b[x0]) * tx;
   return top + (bottom - top) * ty;
 }
 

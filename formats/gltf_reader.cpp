@@ -50,6 +50,13 @@ bool has_specular_extension(const tinygltf::Material& g) {
   return true;
 }
 
+// The file a buffer's or image's uri names in the input's folder `dir`; empty
+// for a data URI or none.
+std::string external_file(const std::string& dir, const std::string& uri) {
+  if (uri.empty() || uri.rfind("data:", 0) == 0) return std::string();
+  return dir + "/" + uri_decode(uri);
+}
+
 // The whole of a regular, non-empty file.
 bool read_file(const std::string& file, std::vector<uint8_t>* out) {
   std::FILE* f = std::fopen(file.c_str(), "rb");
@@ -348,10 +355,9 @@ struct Reader {
     // when decoded; here it must exist and hold something.
     std::string file;
     if (img.image.empty()) {
-      const bool external = !img.uri.empty() && img.uri.rfind("data:", 0) != 0;
-      if (external) file = dir + "/" + uri_decode(img.uri);
+      file = external_file(dir, img.uri);
       struct stat st {};
-      if (!external || ::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0)
+      if (file.empty() || ::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0)
         return Status::error(path + ": image '" + name + "' is missing or empty");
     }
     Texture tex;
@@ -861,9 +867,9 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
   // Every file the input consists of, so that no output may replace one.
   r.scene.input_files.push_back(path);
   for (const auto& b : r.model.buffers)
-    if (!b.uri.empty() && b.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + uri_decode(b.uri));
+    if (std::string f = external_file(dir, b.uri); !f.empty()) r.scene.input_files.push_back(f);
   for (const auto& im : r.model.images)
-    if (!im.uri.empty() && im.uri.rfind("data:", 0) != 0) r.scene.input_files.push_back(dir + "/" + uri_decode(im.uri));
+    if (std::string f = external_file(dir, im.uri); !f.empty()) r.scene.input_files.push_back(f);
   LUMITEX_RETURN_IF_ERROR(validate_scene(r.scene));
   return std::move(r.scene);  // not a copy: the scene holds every texture and vertex
 }
