@@ -368,14 +368,27 @@ uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const Display
       }
     return 0;
   }
+  // Everything the loop reads, in locals (map_tone_value says why).
+  const ToneMapper tone = m.tone;
+  const float* const srgb_table = m.encoder.table();
+  const bool false_color = m.false_color;
+  const glm::vec3* const value = tx.value.data();
+  const uint8_t* const state = tx.state.data();
+  const int w = tx.width, h = tx.height;
   uint64_t clipped = 0;
-  for (int y = 0; y < tx.height; ++y)
-    for (int x = 0; x < tx.width; ++x) {
-      size_t i = size_t(y) * tx.width + x;
-      if (tx.state[i] == kEmpty) continue;
-      int ax = c.x + x, ay = c.y + y;
-      if (map_display_value(m, tx.value[i], ax, ay, atlas + (size_t(ay) * atlas_size + ax) * 3)) ++clipped;
+  for (int y = 0; y < h; ++y) {
+    const int ay = c.y + y;
+    uint8_t* line = atlas + size_t(ay) * atlas_size * 3;
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      if (state[i] == kEmpty) continue;
+      const int ax = c.x + x;
+      uint8_t* rgb = line + size_t(ax) * 3;
+      const bool clip = false_color ? map_display_value(m, value[i], ax, ay, rgb)
+                                    : map_tone_value(tone, srgb_table, value[i], ax, ay, rgb);
+      clipped += clip;
     }
+  }
   // kEmpty is 0, so the texel states are the gutter fill's "baked" mask as they are.
   fill_gutter(atlas, atlas_size, c.x, c.y, tx.width, tx.height, tx.state);
   return clipped;

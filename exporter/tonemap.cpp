@@ -52,11 +52,6 @@ ToneMapper make_tone_mapper(const ToneMapSettings& s, const SceneStats& stats) {
   return m;
 }
 
-static inline double aces_fit(double x) {
-  // Narkowicz 2015, a fit of the ACES reference rendering transform.
-  return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14);
-}
-
 double ToneMapper::map_y(double y) const {
   if (!(y > 0)) return 0.0;
   switch (op) {
@@ -69,26 +64,6 @@ double ToneMapper::map_y(double y) const {
     case ToneOperator::Aces: return aces_fit(scale * y);
   }
   return 0.0;
-}
-
-glm::vec3 ToneMapper::map(const glm::vec3& rgb) const {
-  switch (op) {
-    case ToneOperator::Reinhard: {
-      // Compress the luminance, keep the chromaticity: rgb * Ld / Y.
-      // map_y(y) / y with one division, not three: ls (1 + ls / lw^2) / (1 + ls) / y
-      // = scale (1 + ls / lw^2) / (1 + ls). 1 / lw^2 is worked out per call but
-      // from the mapper alone, so its division is off the texel's dependency chain.
-      double y = luminance_y(rgb);
-      if (!(y > 0)) return glm::vec3(0.0f);
-      const double ls = scale * y, lw = scale * white_nits, inv_lw2 = 1.0 / (lw * lw);
-      return rgb * float(scale * (1.0 + ls * inv_lw2) / (1.0 + ls));
-    }
-    case ToneOperator::Ward:
-    case ToneOperator::Linear: return rgb * float(scale);
-    case ToneOperator::Aces:
-      return glm::vec3(aces_fit(scale * rgb.r), aces_fit(scale * rgb.g), aces_fit(scale * rgb.b));
-  }
-  return glm::vec3(0.0f);
 }
 
 float SrgbEncoder::srgb_from_linear(float c) {

@@ -50,8 +50,29 @@ struct ToneMapper {
   double ward_sf = 0.0;      // Ward only: the contrast-based scale factor, display nits per world nit
   double display_max_nits = 100.0;
 
-  // Display-linear RGB; may exceed 1 (the caller clips and counts).
-  glm::vec3 map(const glm::vec3& nits) const;
+  // Display-linear RGB; may exceed 1 (the caller clips and counts). Inline,
+  // so that a loop over texels holding the mapper in a local copy works out
+  // the parameters' part (1 / lw^2 below) once, not per texel.
+  glm::vec3 map(const glm::vec3& nits) const {
+    switch (op) {
+      case ToneOperator::Reinhard: {
+        // Compress the luminance, keep the chromaticity: rgb * Ld / Y.
+        // map_y(y) / y with one division per texel, not three:
+        // ls (1 + ls / lw^2) / (1 + ls) / y = scale (1 + ls / lw^2) / (1 + ls).
+        double y = luminance_y(nits);
+        if (!(y > 0)) return glm::vec3(0.0f);
+        const double ls = scale * y, lw = scale * white_nits, inv_lw2 = 1.0 / (lw * lw);
+        return nits * float(scale * (1.0 + ls * inv_lw2) / (1.0 + ls));
+      }
+      case ToneOperator::Ward:
+      case ToneOperator::Linear: return nits * float(scale);
+      case ToneOperator::Aces:
+        return glm::vec3(aces_fit(scale * nits.r), aces_fit(scale * nits.g), aces_fit(scale * nits.b));
+    }
+    return glm::vec3(0.0f);
+  }
+  // Narkowicz 2015, a fit of the ACES reference rendering transform.
+  static double aces_fit(double x) { return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14); }
   // Same on the luminance alone (for density decisions).
   double map_y(double nits) const;
 };
@@ -64,14 +85,21 @@ ToneMapper make_tone_mapper(const ToneMapSettings& settings, const SceneStats& s
 class SrgbEncoder {
 public:
   SrgbEncoder();
-  uint8_t encode(float linear, int px, int py) const { return encode_dithered(linear, threshold(px, py)); }
+  uint8_t encode(float linear, int px, int py) const { return encode_dithered(lut_.data(), linear, threshold(px, py)); }
   // The three channels of one pixel, the same bytes as three encode() calls
   // (inline, and the dither threshold looked up once: the atlases' hot path).
   void encode_rgb(const glm::vec3& linear, int px, int py, uint8_t* rgb) const {
+    encode_rgb(lut_.data(), linear, px, py, rgb);
+  }
+  // The same with the table's address in hand (table()), for loops that store
+  // bytes: a byte store may alias anything, so the compiler would otherwise
+  // load the vector's pointer again at every texel.
+  const float* table() const { return lut_.data(); }
+  static void encode_rgb(const float* table, const glm::vec3& linear, int px, int py, uint8_t* rgb) {
     const float d = threshold(px, py);
-    rgb[0] = encode_dithered(linear.r, d);
-    rgb[1] = encode_dithered(linear.g, d);
-    rgb[2] = encode_dithered(linear.b, d);
+    rgb[0] = encode_dithered(table, linear.r, d);
+    rgb[1] = encode_dithered(table, linear.g, d);
+    rgb[2] = encode_dithered(table, linear.b, d);
   }
   static float srgb_from_linear(float linear);  // exact curve, for tests and the LUT
   static float linear_from_srgb(float encoded);
@@ -84,14 +112,14 @@ private:
       6,  38, 60, 28, 52, 20, 62, 30, 54, 22, 3,  35, 11, 43, 1,  33, 9,  41, 51, 19, 59, 27,
       49, 17, 57, 25, 15, 47, 7,  39, 13, 45, 5,  37, 63, 31, 55, 23, 61, 29, 53, 21};
   static float threshold(int px, int py) { return (kBayer8[(py & 7) * 8 + (px & 7)] + 0.5f) / 64.0f; }
-  uint8_t encode_dithered(float c, float d) const {
+  static uint8_t encode_dithered(const float* lut, float c, float d) {
     if (!(c > 0.0f)) return 0;
     if (c >= 1.0f) return 255;
     // The sRGB curve is steep near 0; the exact toe keeps the LUT's error there small.
     const float f = c * kLutSize;
     const int i = int(f);
     const float t = f - float(i);
-    const float v = c < 0.0031308f ? 255.0f * 12.92f * c : lut_[i] + t * (lut_[i + 1] - lut_[i]);
+    const float v = c < 0.0031308f ? 255.0f * 12.92f * c : lut[i] + t * (lut[i + 1] - lut[i]);
     const int q = int(v + d);
     return uint8_t(q < 255 ? q : 255);
   }

@@ -313,14 +313,19 @@ static int kernel(const std::string& path, double tpm, int threads) {
                  (unsigned long long)baked, (unsigned long long)separate);
     return 1;
   }
-  // The display mapping and gutters, into atlas-sized buffers.
+  // The display mapping and gutters, into atlas-sized buffers (best of as many
+  // repetitions).
   std::vector<std::vector<uint8_t>> atlases(pr.atlas_sizes.size());
   for (size_t a = 0; a < atlases.size(); ++a) atlases[a].assign(size_t(pr.atlas_sizes[a]) * pr.atlas_sizes[a] * 3, 0);
-  double t1 = now_s();
-  tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
-    map_chart_to_atlas(texels[i], charts[i], mapping, atlases[charts[i].atlas].data(), pr.atlas_sizes[charts[i].atlas]);
-  });
-  double map_s = now_s() - t1;
+  double map_s = 1e30;
+  for (int rep = 0; rep < reps; ++rep) {
+    double t1 = now_s();
+    tbb::parallel_for(size_t(0), charts.size(), [&](size_t i) {
+      map_chart_to_atlas(texels[i], charts[i], mapping, atlases[charts[i].atlas].data(),
+                         pr.atlas_sizes[charts[i].atlas]);
+    });
+    map_s = std::min(map_s, now_s() - t1);
+  }
   std::printf("{\"triangles\": %zu, \"charts\": %zu, \"atlases\": %zu, \"texels\": %llu, \"bake_s\": %.4f, "
               "\"bake_texels_per_s\": %.4g, \"bake_separate_buffers_texels_per_s\": %.4g, \"map_s\": %.4f, "
               "\"map_texels_per_s\": %.4g, \"threads\": %d}\n",
