@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 
 #include "exporter/scratch.h"
 
@@ -50,8 +51,7 @@ void fill_gutter(uint8_t* rgb, int stride, int x0, int y0, int w, int h, const s
   // smaller row. Step 1 is O(w*h), step 2 O(h + the unfilled texels); deterministic.
   // Each unfilled texel takes its seed's RGB.
   const size_t n = size_t(w) * size_t(h);
-  const size_t unfilled = size_t(std::count(filled.begin(), filled.begin() + n, uint8_t(0)));
-  if (unfilled == 0 || unfilled == n) return;  // nothing to fill, or nothing to fill from
+  if (n == 0 || !std::memchr(filled.data(), 0, n)) return;  // nothing to fill
   thread_local GutterScratch s;
   s.near_row.resize(n);
   s.below.assign(size_t(w), kNoneBelow);
@@ -64,6 +64,12 @@ void fill_gutter(uint8_t* rgb, int stride, int x0, int y0, int w, int h, const s
   for (int x = 0; x < w; ++x) nearest[x] = filled[size_t(x)] ? 0 : kNoneAbove;
   for (int y = 1; y < h; ++y) scan_down(&filled[size_t(y) * w], nearest + size_t(y - 1) * w, nearest + size_t(y) * w, w, y);
   for (int y = h - 1; y >= 0; --y) scan_up(&filled[size_t(y) * w], below, nearest + size_t(y) * w, w, y);
+  // Nothing to fill from: after the upward scan, below[] holds each column's
+  // topmost baked texel, and no column has one.
+  if (std::all_of(below, below + w, [](int32_t b) { return b == kNoneBelow; })) {
+    if (n > kKeptChartTexels) s = GutterScratch();
+    return;
+  }
   int32_t* hull = s.hull.data();
   int64_t* hull_f = s.hull_f.data();
   // 2. Row by row, each run of unfilled texels [a, b) from the lower envelope of
@@ -75,7 +81,9 @@ void fill_gutter(uint8_t* rgb, int stride, int x0, int y0, int w, int h, const s
     const int32_t* row = nearest + size_t(y) * w;
     uint8_t* line = rgb + (size_t(y0 + y) * stride + size_t(x0)) * 3;
     for (int a = 0; a < w;) {
-      if (f[a]) { ++a; continue; }
+      const void* empty = std::memchr(f + a, 0, size_t(w - a));  // the next unfilled texel
+      if (!empty) break;
+      a = int(static_cast<const uint8_t*>(empty) - f);
       int b = a + 1;
       while (b < w && !f[b]) ++b;
       const int lo = a > 0 ? a - 1 : 0, hi = b < w ? b : w - 1;

@@ -375,6 +375,33 @@ TEST(Gutter, FilledFromTheNearestBakedTexelOfTheChart) {
       if (x < x0 || x >= x0 + w || y < y0 || y >= y0 + h) EXPECT_EQ(px(x, y)[0], 7) << "outside the rectangle";
 }
 
+TEST(Gutter, ARectangleAllBakedOrNoneBakedIsLeftAsItIs) {
+  // Nothing to fill, or nothing to fill from (then no seed exists and the
+  // rectangle keeps whatever it holds); an empty rectangle touches nothing.
+  const int W = 9, H = 7, x0 = 1, y0 = 2, w = 6, h = 4;
+  std::vector<uint8_t> atlas(size_t(W) * H * 3);
+  for (size_t i = 0; i < atlas.size(); ++i) atlas[i] = uint8_t(i * 37 + 11);
+  const std::vector<uint8_t> before = atlas;
+  fill_gutter(atlas.data(), W, x0, y0, w, h, std::vector<uint8_t>(size_t(w) * h, 0));
+  EXPECT_EQ(atlas, before) << "no baked texel";
+  fill_gutter(atlas.data(), W, x0, y0, w, h, std::vector<uint8_t>(size_t(w) * h, 1));
+  EXPECT_EQ(atlas, before) << "every texel baked";
+  fill_gutter(atlas.data(), W, x0, y0, 0, h, std::vector<uint8_t>());
+  fill_gutter(atlas.data(), W, x0, y0, w, 0, std::vector<uint8_t>());
+  EXPECT_EQ(atlas, before) << "an empty rectangle";
+  // One baked texel in the last row's last column: every other texel takes it.
+  std::vector<uint8_t> one(size_t(w) * h, 0);
+  one.back() = 1;
+  fill_gutter(atlas.data(), W, x0, y0, w, h, one);
+  const uint8_t* seed = &before[(size_t(y0 + h - 1) * W + x0 + w - 1) * 3];
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = (size_t(y) * W + x) * 3;
+      const bool inside = x >= x0 && x < x0 + w && y >= y0 && y < y0 + h;
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(atlas[i + k], inside ? seed[k] : before[i + k]) << x << "," << y;
+    }
+}
+
 TEST(Gutter, EveryTexelTakesTheExactNearestSeedOnHardMasks) {
   // Against a brute-force search over all seeds, with the documented tie rule
   // (smaller distance, then smaller column, then smaller row). Each seed gets a
