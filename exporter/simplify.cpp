@@ -21,19 +21,24 @@ namespace lumitex {
 namespace {
 
 // Ids for positions, equal exactly when the positions are (+0.0 so -0.0 welds).
+// The ids follow the positions' order (x, then y, then z, then index).
 std::vector<uint32_t> weld_positions(const std::vector<glm::dvec3>& p, uint32_t* count) {
-  std::vector<uint32_t> order(p.size());
-  std::iota(order.begin(), order.end(), 0u);
-  auto key = [&](uint32_t i) { return std::array<double, 3>{p[i].x + 0.0, p[i].y + 0.0, p[i].z + 0.0}; };
-  tbb::parallel_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-    auto ka = key(a), kb = key(b);
-    return ka < kb || (ka == kb && a < b);
+  // Each key is sorted with its index beside it, so a comparison reads two
+  // records being sorted, not two positions anywhere in p.
+  struct Keyed {
+    std::array<double, 3> key;
+    uint32_t index;
+  };
+  std::vector<Keyed> order(p.size());
+  for (size_t i = 0; i < p.size(); ++i) order[i] = {{p[i].x + 0.0, p[i].y + 0.0, p[i].z + 0.0}, uint32_t(i)};
+  tbb::parallel_sort(order.begin(), order.end(), [](const Keyed& a, const Keyed& b) {
+    return a.key < b.key || (a.key == b.key && a.index < b.index);
   });
   std::vector<uint32_t> id(p.size());
   uint32_t next = 0;
   for (size_t i = 0; i < order.size(); ++i) {
-    if (i > 0 && key(order[i]) == key(order[i - 1])) id[order[i]] = id[order[i - 1]];
-    else id[order[i]] = next++;
+    if (i > 0 && order[i].key == order[i - 1].key) id[order[i].index] = id[order[i - 1].index];
+    else id[order[i].index] = next++;
   }
   *count = next;
   return id;
@@ -115,6 +120,9 @@ public:
 private:
   void gather() {
     std::vector<glm::dvec3> all;
+    size_t n_positions = 0;
+    for (const OutputPrimitive& p : in_) n_positions += p.positions_m.size();
+    all.reserve(n_positions);
     for (const OutputPrimitive& p : in_) {
       base_.push_back(uint32_t(all.size()));
       all.insert(all.end(), p.positions_m.begin(), p.positions_m.end());
@@ -125,6 +133,11 @@ private:
     double largest = 0;
     for (const glm::dvec3& q : position_) largest = std::max({largest, std::fabs(q.x), std::fabs(q.y), std::fabs(q.z)});
     min_height_ = 64.0 * double(FLT_EPSILON) * largest;
+    size_t n_tris = 0;
+    for (const OutputPrimitive& p : in_) n_tris += p.indices.size() / 3;
+    tris_.reserve(n_tris);
+    tri_prim_.reserve(n_tris);
+    tri_local_.reserve(n_tris);
     for (uint32_t p = 0; p < in_.size(); ++p)
       for (size_t t = 0; t + 2 < in_[p].indices.size(); t += 3) {
         Tri tr;
@@ -145,36 +158,40 @@ private:
 
   // Connected triangles of one primitive and one chart in one plane with one affine uv.
   void grow_regions() {
-    struct EdgeUse { uint64_t key; uint32_t tri; };
-    std::vector<EdgeUse> uses;
-    uses.reserve(tris_.size() * 3);
-    for (uint32_t t = 0; t < tris_.size(); ++t)
+    // Each triangle's neighbours: across an edge (a, b), the other triangles
+    // at a that have b too (two distinct corners of a triangle always share
+    // an edge). A region is every triangle reachable from its seed through
+    // triangles that join it, so the order of the neighbours does not matter.
+    const uint32_t n_tris = uint32_t(tris_.size());
+    std::vector<uint32_t> at_off(size_t(n_welded_) + 1, 0), at;  // the triangles at each welded vertex
+    for (const Tri& t : tris_)
+      for (uint32_t w : t.w) ++at_off[w + 1];
+    for (uint32_t v = 0; v < n_welded_; ++v) at_off[v + 1] += at_off[v];
+    at.resize(at_off.back());
+    {
+      std::vector<uint32_t> fill(at_off.begin(), at_off.end() - 1);
+      for (uint32_t t = 0; t < n_tris; ++t)
+        for (uint32_t w : tris_[t].w) at[fill[w]++] = t;
+    }
+    std::vector<uint32_t> off(size_t(n_tris) + 1, 0), nb;
+    auto neighbours = [&](uint32_t t, auto&& visit) {
+      const uint32_t* w = tris_[t].w;
       for (int k = 0; k < 3; ++k) {
-        uint32_t a = tris_[t].w[k], b = tris_[t].w[(k + 1) % 3];
-        if (a != b) uses.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), t});
+        const uint32_t a = w[k], b = w[(k + 1) % 3];
+        if (a == b) continue;
+        for (uint32_t i = at_off[a]; i < at_off[a + 1]; ++i) {
+          const uint32_t o = at[i];
+          const uint32_t* ow = tris_[o].w;
+          if (o != t && (ow[0] == b || ow[1] == b || ow[2] == b)) visit(o);
+        }
       }
-    tbb::parallel_sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
-      return x.key < y.key || (x.key == y.key && x.tri < y.tri);
-    });
-    std::vector<uint32_t> off(tris_.size() + 1, 0), nb;
-    for (int pass = 0; pass < 2; ++pass) {
-      std::vector<uint32_t> fill;
-      if (pass == 1) {
-        for (size_t t = 0; t < tris_.size(); ++t) off[t + 1] += off[t];
-        nb.resize(off.back());
-        fill.assign(off.begin(), off.end() - 1);
-      }
-      for (size_t i = 0; i < uses.size();) {
-        size_t j = i;
-        while (j < uses.size() && uses[j].key == uses[i].key) ++j;
-        for (size_t p = i; p < j; ++p)
-          for (size_t q = i; q < j; ++q)
-            if (uses[p].tri != uses[q].tri) {
-              if (pass == 0) ++off[uses[p].tri + 1];
-              else nb[fill[uses[p].tri]++] = uses[q].tri;
-            }
-        i = j;
-      }
+    };
+    for (uint32_t t = 0; t < n_tris; ++t) neighbours(t, [&](uint32_t) { ++off[t + 1]; });
+    for (uint32_t t = 0; t < n_tris; ++t) off[t + 1] += off[t];
+    nb.resize(off.back());
+    for (uint32_t t = 0; t < n_tris; ++t) {
+      uint32_t* out = &nb[off[t]];
+      neighbours(t, [&](uint32_t o) { *out++ = o; });
     }
     std::vector<uint8_t> done(tris_.size(), 0);
     std::vector<uint32_t> queue;
