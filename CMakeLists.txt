@@ -61,6 +61,7 @@ add_library(lumitex_engine STATIC
   exporter/tonemap.cpp
   exporter/falsecolor.cpp
   exporter/gutter.cpp
+  exporter/groups.cpp
   exporter/bake.cpp
   exporter/pipeline.cpp
   exporter/scene.cpp

@@ -85,61 +85,6 @@ std::vector<std::array<uint32_t, 3>> weld_corners(const Scene& scene, const Surf
   return corner;
 }
 
-// Triangle adjacency through shared welded edges (CSR, neighbours sorted).
-struct Adjacency {
-  std::vector<uint32_t> offsets, neighbours;
-};
-
-Adjacency build_adjacency(const std::vector<std::array<uint32_t, 3>>& welded) {
-  struct EdgeUse { uint64_t key; uint32_t tri; };
-  std::vector<EdgeUse> uses;
-  uses.reserve(welded.size() * 3);
-  for (uint32_t t = 0; t < welded.size(); ++t)
-    for (int k = 0; k < 3; ++k) {
-      uint32_t a = welded[t][k], b = welded[t][(k + 1) % 3];
-      if (a != b) uses.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), t});
-    }
-  tbb::parallel_sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
-    return x.key < y.key || (x.key == y.key && x.tri < y.tri);
-  });
-  // Every pair of triangles on one edge are neighbours (non-manifold edges too):
-  // count, then fill the CSR rows, then sort and dedupe each short row.
-  Adjacency adj;
-  adj.offsets.assign(welded.size() + 1, 0);
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<uint32_t> fill;
-    if (pass == 1) {
-      for (size_t t = 0; t < welded.size(); ++t) adj.offsets[t + 1] += adj.offsets[t];
-      adj.neighbours.resize(adj.offsets.back());
-      fill.assign(adj.offsets.begin(), adj.offsets.end() - 1);
-    }
-    for (size_t i = 0; i < uses.size();) {
-      size_t j = i;
-      while (j < uses.size() && uses[j].key == uses[i].key) ++j;
-      for (size_t p = i; p < j; ++p)
-        for (size_t q = i; q < j; ++q) {
-          if (uses[p].tri == uses[q].tri) continue;
-          if (pass == 0) ++adj.offsets[uses[p].tri + 1];
-          else adj.neighbours[fill[uses[p].tri]++] = uses[q].tri;
-        }
-      i = j;
-    }
-  }
-  std::vector<uint32_t> packed;
-  packed.reserve(adj.neighbours.size());
-  std::vector<uint32_t> offsets(welded.size() + 1, 0);
-  for (size_t t = 0; t < welded.size(); ++t) {
-    auto b = adj.neighbours.begin() + adj.offsets[t], e = adj.neighbours.begin() + adj.offsets[t + 1];
-    std::sort(b, e);
-    e = std::unique(b, e);
-    packed.insert(packed.end(), b, e);
-    offsets[t + 1] = uint32_t(packed.size());
-  }
-  adj.neighbours.swap(packed);
-  adj.offsets.swap(offsets);
-  return adj;
-}
-
 // Interiors of two 2D triangles overlap (touching edges or vertices do not count).
 bool interiors_overlap(const glm::dvec2 a[3], const glm::dvec2 b[3], double eps) {
   const glm::dvec2* tris[2] = {a, b};

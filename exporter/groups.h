@@ -1,7 +1,10 @@
 // Indices grouped by a label, as compressed rows: group g holds
-// members[offsets[g] .. offsets[g + 1]), in ascending index order.
+// members[offsets[g] .. offsets[g + 1]), in ascending index order. And the
+// triangles' neighbours through shared edges, as compressed rows too.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -23,5 +26,14 @@ inline Groups group_by_label(const std::vector<uint32_t>& label, uint32_t n_grou
   for (uint32_t i = 0; i < label.size(); ++i) g.members[fill[label[i]]++] = i;
   return g;
 }
+
+// Triangle adjacency through shared welded edges: triangle t's neighbours are
+// neighbours[offsets[t] .. offsets[t + 1]), ascending, each once. Triangle o
+// is one when o != t has both ends of an edge of t (non-manifold edges too;
+// an edge whose ends are one vertex joins nothing).
+struct Adjacency {
+  std::vector<uint32_t> offsets, neighbours;
+};
+Adjacency build_adjacency(const std::vector<std::array<uint32_t, 3>>& welded);
 
 }  // namespace lumitex

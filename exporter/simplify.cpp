@@ -158,41 +158,13 @@ private:
 
   // Connected triangles of one primitive and one chart in one plane with one affine uv.
   void grow_regions() {
-    // Each triangle's neighbours: across an edge (a, b), the other triangles
-    // at a that have b too (two distinct corners of a triangle always share
-    // an edge). A region is every triangle reachable from its seed through
-    // triangles that join it, so the order of the neighbours does not matter.
-    const uint32_t n_tris = uint32_t(tris_.size());
-    std::vector<uint32_t> at_off(size_t(n_welded_) + 1, 0), at;  // the triangles at each welded vertex
-    for (const Tri& t : tris_)
-      for (uint32_t w : t.w) ++at_off[w + 1];
-    for (uint32_t v = 0; v < n_welded_; ++v) at_off[v + 1] += at_off[v];
-    at.resize(at_off.back());
-    {
-      std::vector<uint32_t> fill(at_off.begin(), at_off.end() - 1);
-      for (uint32_t t = 0; t < n_tris; ++t)
-        for (uint32_t w : tris_[t].w) at[fill[w]++] = t;
-    }
-    std::vector<uint32_t> off(size_t(n_tris) + 1, 0), nb;
-    auto neighbours = [&](uint32_t t, auto&& visit) {
-      const uint32_t* w = tris_[t].w;
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t a = w[k], b = w[(k + 1) % 3];
-        if (a == b) continue;
-        for (uint32_t i = at_off[a]; i < at_off[a + 1]; ++i) {
-          const uint32_t o = at[i];
-          const uint32_t* ow = tris_[o].w;
-          if (o != t && (ow[0] == b || ow[1] == b || ow[2] == b)) visit(o);
-        }
-      }
-    };
-    for (uint32_t t = 0; t < n_tris; ++t) neighbours(t, [&](uint32_t) { ++off[t + 1]; });
-    for (uint32_t t = 0; t < n_tris; ++t) off[t + 1] += off[t];
-    nb.resize(off.back());
-    for (uint32_t t = 0; t < n_tris; ++t) {
-      uint32_t* out = &nb[off[t]];
-      neighbours(t, [&](uint32_t o) { *out++ = o; });
-    }
+    // A region is every triangle reachable from its seed through triangles
+    // that join it, so the order of the neighbours does not matter.
+    std::vector<std::array<uint32_t, 3>> welded(tris_.size());
+    for (size_t t = 0; t < tris_.size(); ++t) welded[t] = {tris_[t].w[0], tris_[t].w[1], tris_[t].w[2]};
+    const Adjacency adj = build_adjacency(welded);
+    const std::vector<uint32_t>& off = adj.offsets;
+    const std::vector<uint32_t>& nb = adj.neighbours;
     std::vector<uint8_t> done(tris_.size(), 0);
     std::vector<uint32_t> queue;
     for (uint32_t seed = 0; seed < tris_.size(); ++seed) {

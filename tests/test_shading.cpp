@@ -12,6 +12,7 @@
 
 #include "exporter/bake.h"
 #include "exporter/density.h"
+#include "exporter/groups.h"
 #include "exporter/gutter.h"
 #include "exporter/pipeline.h"
 #include "exporter/shading.h"
@@ -161,6 +162,44 @@ TEST(Texture, TapsInsideEveryLevelNeedNoWrap) {
       }
     }
   EXPECT_GT(spans_inside, 500);
+}
+
+TEST(Charts, AdjacencyIsEveryOtherTriangleOnAnEdge) {
+  // Random triangles over 30 vertices: edges shared by two, three or more
+  // triangles, corners repeated (an edge from a vertex to itself joins
+  // nothing), duplicates, and triangles that share only a vertex. Against
+  // every pair compared by its edges.
+  uint64_t rng = 99;
+  auto next = [&rng] { rng = rng * 6364136223846793005ull + 1442695040888963407ull; return uint32_t(rng >> 33); };
+  std::vector<std::array<uint32_t, 3>> tris(400);
+  for (auto& t : tris) t = {next() % 30, next() % 30, next() % 30};
+  tris[7] = tris[3];  // a duplicate
+  tris[8] = {tris[3][0], tris[3][0], tris[3][1]};  // a repeated corner, on an edge of 3
+  auto edges = [](const std::array<uint32_t, 3>& t) {
+    std::vector<std::pair<uint32_t, uint32_t>> e;
+    for (int k = 0; k < 3; ++k)
+      if (t[k] != t[(k + 1) % 3]) e.push_back(std::minmax(t[k], t[(k + 1) % 3]));
+    return e;
+  };
+  const Adjacency adj = build_adjacency(tris);
+  ASSERT_EQ(adj.offsets.size(), tris.size() + 1);
+  size_t pairs = 0;
+  for (uint32_t t = 0; t < tris.size(); ++t) {
+    std::vector<uint32_t> want;
+    for (uint32_t o = 0; o < tris.size(); ++o) {
+      if (o == t) continue;
+      bool shared = false;
+      for (const auto& a : edges(tris[t]))
+        for (const auto& b : edges(tris[o])) shared = shared || a == b;
+      if (shared) want.push_back(o);
+    }
+    const std::vector<uint32_t> got(adj.neighbours.begin() + adj.offsets[t], adj.neighbours.begin() + adj.offsets[t + 1]);
+    EXPECT_EQ(got, want) << "triangle " << t;
+    pairs += want.size();
+  }
+  EXPECT_GT(pairs, tris.size());  // the case has neighbours to find
+  const std::vector<uint32_t>& n8 = adj.neighbours;
+  EXPECT_TRUE(std::find(n8.begin() + adj.offsets[8], n8.begin() + adj.offsets[9], 3u) != n8.begin() + adj.offsets[9]);
 }
 
 TEST(Charts, ComponentsGrowInParallelInTheSerialOrder) {
