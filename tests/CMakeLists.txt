@@ -27,7 +27,9 @@ target_link_libraries(lumitex_tests PRIVATE lumitex_cli lumitex_formats draco::d
 target_compile_definitions(lumitex_tests PRIVATE
   LUMITEX_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LUMITEX_BINARY="$<TARGET_FILE:lumitex>" LUMITEX_EXTERN_DRACO="$<TARGET_FILE:extern_draco>")
 add_dependencies(lumitex_tests lumitex extern_draco lumitex_oiio)
-gtest_discover_tests(lumitex_tests DISCOVERY_TIMEOUT 60)
+# Seams.SceneNamedByTheEnvironment is a measurement on a scene the environment
+# names (tests/test_seams.cpp), run by hand; ctest would only see it skip.
+gtest_discover_tests(lumitex_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Seams.SceneNamedByTheEnvironment")
 
 # The illumination map's noise filter, on synthetic maps (numpy, no Blender);
 # labelled blender so the sanitizer pass, which cannot see into Python, skips it.

@@ -169,7 +169,9 @@ TEST(Seams, CurvedSpotAtEveryMipLevelItKeeps) {
 
 TEST(Seams, SceneNamedByTheEnvironment) {
   // For measurements on large scenes (docs/BENCHMARKS.md, the 2 M benchmark):
-  // LUMITEX_SEAMS_SCENE=scene.gltf [LUMITEX_SEAMS_TEXELS_PER_METRE=50].
+  // LUMITEX_SEAMS_SCENE=scene.gltf [LUMITEX_SEAMS_TEXELS_PER_METRE=50]
+  // build/lumitex_tests --gtest_filter=Seams.SceneNamedByTheEnvironment.
+  // Not registered with ctest (tests/CMakeLists.txt), which would only see it skip.
   const char* path = std::getenv("LUMITEX_SEAMS_SCENE");
   if (!path) GTEST_SKIP() << "LUMITEX_SEAMS_SCENE not set";
   StatusOr<Scene> s = read_gltf(path);
