@@ -53,16 +53,10 @@ struct DisplayMapping {
   SrgbEncoder encoder;
 };
 
-// One value (nits, or lux for false colour of illuminance) to 8-bit sRGB at
-// display pixel (px, py), the dither's position. Returns whether it clipped.
-// The atlases and `lumitex tonemap` both map through this, so a path-traced
-// reference and the textures agree bit for bit on equal input.
-inline bool map_display_value(const DisplayMapping& m, const glm::vec3& value, int px, int py, uint8_t* rgb);
-
-// Its tone-mapped case, with the mapper and the sRGB table passed in. A loop
-// that writes bytes keeps them in locals: a byte store may alias anything, so
-// the compiler would otherwise load a DisplayMapping's fields, and work out
-// Reinhard's 1 / lw^2, again at every texel.
+// map_display_value's tone-mapped case, with the mapper and the sRGB table
+// passed in. A loop that writes bytes keeps them in locals: a byte store may
+// alias anything, so the compiler would otherwise load a DisplayMapping's
+// fields, and work out Reinhard's 1 / lw^2, again at every texel.
 inline bool map_tone_value(const ToneMapper& tone, const float* srgb_table, const glm::vec3& value, int px, int py,
                            uint8_t* rgb) {
   const glm::vec3 v = tone.map(value);
@@ -70,6 +64,10 @@ inline bool map_tone_value(const ToneMapper& tone, const float* srgb_table, cons
   return v.r > 1.0f || v.g > 1.0f || v.b > 1.0f;
 }
 
+// One value (nits, or lux for false colour of illuminance) to 8-bit sRGB at
+// display pixel (px, py), the dither's position. Returns whether it clipped.
+// The atlases and `lumitex tonemap` both map through this, so a path-traced
+// reference and the textures agree bit for bit on equal input.
 inline bool map_display_value(const DisplayMapping& m, const glm::vec3& value, int px, int py, uint8_t* rgb) {
   if (m.false_color) {
     const glm::u8vec3& col = m.table.colors[m.table.band_of(luminance_y(value))];
