@@ -9,8 +9,8 @@
 #include <memory>
 #include <mutex>
 #include <tuple>
-#include <unordered_map>
 
+#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -44,45 +44,151 @@ DensitySummary summarize(std::vector<double> v) {
   return d;
 }
 
+// A chart's vertices: (primitive << 32 | vertex) to a number, by linear
+// probing in a table reused chart after chart (a node-based hash map spent
+// most of its time in malloc and free).
+class ChartVertices {
+public:
+  void reset(size_t max_keys) {
+    size_t cap = 16;
+    while (cap < 2 * max_keys) cap <<= 1;
+    if (slots_.size() < cap) slots_.resize(cap);
+    mask_ = cap - 1;
+    std::fill_n(slots_.begin(), cap, Slot{kEmpty, 0});
+  }
+  // The number stored for `key`, or `next` stored for it (and *added set).
+  uint32_t find_or_add(uint64_t key, uint32_t next, bool* added) {
+    for (size_t i = size_t((key * 0x9E3779B97F4A7C15ull) >> 32) & mask_;; i = (i + 1) & mask_) {
+      Slot& s = slots_[i];
+      if (s.key == key) { *added = false; return s.value; }
+      if (s.key == kEmpty) {
+        s = {key, next};
+        *added = true;
+        return next;
+      }
+    }
+  }
+
+private:
+  static constexpr uint64_t kEmpty = ~uint64_t(0);  // no primitive has index 2^32 - 1
+  struct Slot {
+    uint64_t key;
+    uint32_t value;
+  };
+  std::vector<Slot> slots_;
+  size_t mask_ = 0;
+};
+
 }  // namespace
 
 std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const Surface& surface,
                                                      const std::vector<Chart>& charts,
                                                      const std::vector<int>& atlas_sizes) {
-  // Primitives keyed by (node, atlas, side), in key order.
-  std::map<std::tuple<int, int, int>, OutputPrimitive> by_key;
-  for (const Chart& c : charts) {
-    std::vector<FixedTriangle> fixed = chart_triangles_fixed(c);
-    const double inv = 1.0 / (double(atlas_sizes[c.atlas]) * double(kSubpixel));
-    // Inside a chart a source vertex has one chart position, so vertices the
-    // source shares stay shared; across charts (seams) they are duplicated.
-    std::unordered_map<uint64_t, uint32_t> local;
+  // A chart's triangles form one piece per node they belong to (in the order
+  // its triangles first reach that node). An output primitive, keyed by (node,
+  // atlas, side), is its pieces in chart order. Two passes over the charts, in
+  // parallel: the first sizes the pieces, the second writes each where it
+  // goes in arrays allocated once. The result is what one serial pass over the
+  // charts would append.
+  struct Piece {
+    int node = 0;
+    uint32_t vertices = 0, triangles = 0;
+    uint32_t output = 0, first_vertex = 0, first_triangle = 0;  // where it goes (set between the passes)
+  };
+  std::vector<std::vector<Piece>> pieces(charts.size());
+  // Calls visit(t, k, n, added, q, primitive, vertex) for corner q of each
+  // triangle t of chart ci, in order: the corner is in piece k (made on first
+  // use), and its vertex is number n of that piece, new there if `added`.
+  auto for_each_corner = [&](size_t ci, ChartVertices& seen, auto&& visit) {
+    const Chart& c = charts[ci];
+    std::vector<Piece>& ps = pieces[ci];
+    std::vector<uint32_t> counts(ps.size(), 0);
+    seen.reset(3 * c.triangles.size());
     for (size_t t = 0; t < c.triangles.size(); ++t) {
       const SurfaceTriangle& st = surface.triangles[c.triangles[t]];
       const Primitive& pr = scene.primitives[st.prim];
-      OutputPrimitive& op = by_key[{pr.node, c.atlas, c.side}];
-      op.node = pr.node;
-      op.atlas = c.atlas;
-      op.side = c.side;
-      uint32_t idx[3];
-      for (int k = 0; k < 3; ++k) {
-        uint32_t v = pr.indices[3 * st.index + k];
-        auto ins = local.emplace((uint64_t(st.prim) << 32) | v, uint32_t(op.positions_m.size()));
-        idx[k] = ins.first->second;
-        if (!ins.second) continue;
-        op.positions_m.push_back(pr.positions_m[v]);
-        op.uv.emplace_back(float(double(fixed[t].x[k] + int64_t(c.x) * kSubpixel) * inv),
-                           float(double(fixed[t].y[k] + int64_t(c.y) * kSubpixel) * inv));
+      size_t k = 0;
+      while (k < ps.size() && ps[k].node != pr.node) ++k;
+      if (k == ps.size()) {
+        ps.push_back(Piece{pr.node});
+        counts.push_back(0);
       }
-      // The back side is seen from the other direction: reverse the winding.
-      if (c.side == 0) op.indices.insert(op.indices.end(), {idx[0], idx[1], idx[2]});
-      else op.indices.insert(op.indices.end(), {idx[0], idx[2], idx[1]});
-      op.source.push_back(st);
-      op.chart.push_back(uint32_t(&c - charts.data()));
+      for (int q = 0; q < 3; ++q) {
+        const uint32_t v = pr.indices[3 * st.index + q];
+        bool added = false;
+        const uint32_t n = seen.find_or_add((uint64_t(st.prim) << 32) | v, counts[k], &added);
+        counts[k] += added;
+        visit(t, k, n, added, q, pr, v);
+      }
+    }
+  };
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, charts.size()), [&](const tbb::blocked_range<size_t>& r) {
+    ChartVertices seen;
+    for (size_t ci = r.begin(); ci != r.end(); ++ci)
+      for_each_corner(ci, seen, [&](size_t, size_t k, uint32_t, bool added, int q, const Primitive&, uint32_t) {
+        pieces[ci][k].vertices += added;
+        pieces[ci][k].triangles += q == 0;
+      });
+  });
+  // Output primitives in key order; each piece's place in its primitive.
+  std::map<std::tuple<int, int, int>, uint32_t> index_of;
+  for (size_t ci = 0; ci < charts.size(); ++ci)
+    for (const Piece& pc : pieces[ci]) index_of.emplace(std::make_tuple(pc.node, charts[ci].atlas, charts[ci].side), 0);
+  std::vector<OutputPrimitive> out(index_of.size());
+  {
+    uint32_t o = 0;
+    for (auto& kv : index_of) {
+      std::tie(out[o].node, out[o].atlas, out[o].side) = kv.first;
+      kv.second = o++;
     }
   }
-  std::vector<OutputPrimitive> out;
-  for (auto& kv : by_key) out.push_back(std::move(kv.second));
+  std::vector<std::pair<uint32_t, uint32_t>> size_of(out.size(), {0, 0});  // vertices, triangles
+  for (size_t ci = 0; ci < charts.size(); ++ci)
+    for (Piece& pc : pieces[ci]) {
+      pc.output = index_of[{pc.node, charts[ci].atlas, charts[ci].side}];
+      pc.first_vertex = size_of[pc.output].first;
+      pc.first_triangle = size_of[pc.output].second;
+      size_of[pc.output].first += pc.vertices;
+      size_of[pc.output].second += pc.triangles;
+    }
+  tbb::parallel_for(size_t(0), out.size(), [&](size_t o) {
+    OutputPrimitive& op = out[o];
+    op.positions_m.resize(size_of[o].first);
+    op.uv.resize(size_of[o].first);
+    op.indices.resize(3 * size_t(size_of[o].second));
+    op.source.resize(size_of[o].second);
+    op.chart.resize(size_of[o].second);
+  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, charts.size()), [&](const tbb::blocked_range<size_t>& r) {
+    ChartVertices seen;
+    std::vector<uint32_t> written;  // triangles of each piece so far
+    for (size_t ci = r.begin(); ci != r.end(); ++ci) {
+      const Chart& c = charts[ci];
+      const std::vector<FixedTriangle> fixed = chart_triangles_fixed(c);
+      const double inv = 1.0 / (double(atlas_sizes[c.atlas]) * double(kSubpixel));
+      written.assign(pieces[ci].size(), 0);
+      // Inside a chart a source vertex has one chart position, so vertices the
+      // source shares stay shared; across charts (seams) they are duplicated.
+      for_each_corner(ci, seen, [&](size_t t, size_t k, uint32_t n, bool added, int q, const Primitive& pr, uint32_t v) {
+        const Piece& pc = pieces[ci][k];
+        OutputPrimitive& op = out[pc.output];
+        const uint32_t vertex = pc.first_vertex + n;
+        if (added) {
+          op.positions_m[vertex] = pr.positions_m[v];
+          op.uv[vertex] = glm::vec2(float(double(fixed[t].x[q] + int64_t(c.x) * kSubpixel) * inv),
+                                    float(double(fixed[t].y[q] + int64_t(c.y) * kSubpixel) * inv));
+        }
+        const size_t tri = size_t(pc.first_triangle) + written[k];
+        // The back side is seen from the other direction: reverse the winding.
+        op.indices[3 * tri + (c.side == 0 || q == 0 ? q : 3 - q)] = vertex;
+        if (q == 2) {
+          op.source[tri] = surface.triangles[c.triangles[t]];
+          op.chart[tri] = uint32_t(ci);
+          ++written[k];
+        }
+      });
+    }
+  });
   return out;
 }
 

@@ -2,9 +2,13 @@
 // utilisation computed right, as few atlases as fit, the last one shrunk.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <random>
+#include <tuple>
 
+#include "exporter/bake.h"
 #include "exporter/pack.h"
+#include "exporter/pipeline.h"
 
 using namespace lumitex;
 
@@ -183,4 +187,101 @@ TEST(Pack, AChartTooBigForItsDeepestRectangleStopsWhereItFits) {
   EXPECT_EQ(charts[0].align, 16);
   st.atlas_size = 2048;
   EXPECT_EQ(chart_mip_level(charts[0], st), 7);  // 1000 / 128 = 7.8 >= 4; 1000 + 128 fits 2048
+}
+
+// Stage 7 against the rule written out: each chart in turn appends its
+// triangles to the primitive of (node, atlas, side), back sides wound the other
+// way, a source vertex shared within a chart and copied across charts, with
+// texture coordinates at the chart's place in its atlas. The scene has a chart
+// that spans three primitives of two nodes and comes back to the first node,
+// a primitive folded into two charts, and a double-sided one.
+TEST(Pack, OutputMeshesAreEachChartsTrianglesInTurn) {
+  Scene s;
+  s.source = "test";
+  Material one_sided, two_sided;
+  two_sided.double_sided = true;
+  s.materials = {one_sided, two_sided};
+  s.nodes = {Node{"a"}, Node{"b"}, Node{"c"}};
+  auto add = [&](int node, int material, std::vector<glm::dvec3> pos, std::vector<uint32_t> idx) {
+    Primitive p;
+    p.mesh_name = "m" + std::to_string(s.primitives.size());
+    p.mesh = int(s.primitives.size());
+    p.primitive = 0;
+    p.node = node;
+    p.material = material;
+    for (const glm::dvec3& q : pos) p.illuminance_front_lux.push_back(glm::vec3(float(50 + 400 * q.x + 90 * q.y)));
+    p.illuminance_back_lux.assign(pos.size(), glm::vec3(30.0f));
+    p.positions_m = std::move(pos);
+    p.indices = std::move(idx);
+    s.primitives.push_back(std::move(p));
+  };
+  // Node a: a floor quad and a wall along its x = 0 edge (two charts).
+  add(0, 0, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {0, 1, 1}}, {0, 1, 2, 0, 2, 3, 0, 3, 5, 0, 5, 4});
+  // Node b, then node a again: the floor goes on along x (the floor's chart).
+  add(1, 0, {{1, 0, 0}, {2, 0, 0}, {2, 1, 0}, {1, 1, 0}}, {0, 1, 2, 0, 2, 3});
+  add(0, 0, {{2, 0, 0}, {3, 0, 0}, {3, 1, 0}, {2, 1, 0}}, {0, 1, 2, 0, 2, 3});
+  // Node c: a double-sided panel above.
+  add(2, 1, {{0, 0, 2}, {2, 0, 2}, {2, 2, 2}, {0, 2, 2}}, {0, 1, 2, 0, 2, 3});
+
+  ExportSettings settings;
+  settings.simplify.enabled = false;
+  settings.density.min_texels_per_metre = 8;
+  StatusOr<BakedScene> baked = bake_scene(s, settings, nullptr);
+  ASSERT_TRUE(baked.ok()) << baked.status().message();
+  const BakedScene& b = baked.value();
+
+  struct Expected {
+    std::vector<glm::dvec3> positions;
+    std::vector<glm::vec2> uv;
+    std::vector<uint32_t> indices;
+    std::vector<std::pair<uint32_t, uint32_t>> source;  // (primitive, triangle)
+    std::vector<uint32_t> chart;
+  };
+  std::map<std::tuple<int, int, int>, Expected> expected;
+  size_t spanning = 0;
+  for (uint32_t ci = 0; ci < b.charts.size(); ++ci) {
+    const Chart& c = b.charts[ci];
+    const std::vector<FixedTriangle> fixed = chart_triangles_fixed(c);
+    const double inv = 1.0 / (double(b.atlas_sizes[c.atlas]) * double(kSubpixel));
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> vertex;  // (primitive, vertex) -> output vertex
+    std::map<int, int> nodes;
+    for (size_t t = 0; t < c.triangles.size(); ++t) {
+      const SurfaceTriangle& st = b.surface.triangles[c.triangles[t]];
+      const Primitive& pr = s.primitives[st.prim];
+      ++nodes[pr.node];
+      Expected& e = expected[{pr.node, c.atlas, c.side}];
+      uint32_t idx[3];
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = pr.indices[3 * st.index + k];
+        auto [it, added] = vertex.insert({{st.prim, v}, uint32_t(e.positions.size())});
+        idx[k] = it->second;
+        if (!added) continue;
+        e.positions.push_back(pr.positions_m[v]);
+        e.uv.push_back(glm::vec2(float(double(fixed[t].x[k] + int64_t(c.x) * kSubpixel) * inv),
+                                 float(double(fixed[t].y[k] + int64_t(c.y) * kSubpixel) * inv)));
+      }
+      if (c.side == 0) e.indices.insert(e.indices.end(), {idx[0], idx[1], idx[2]});
+      else e.indices.insert(e.indices.end(), {idx[0], idx[2], idx[1]});
+      e.source.push_back({st.prim, st.index});
+      e.chart.push_back(ci);
+    }
+    spanning += nodes.size() > 1;
+  }
+  ASSERT_EQ(spanning, 1u) << "the floor's chart should span nodes a and b";
+  ASSERT_EQ(b.primitives.size(), expected.size());
+  size_t i = 0, back = 0;
+  for (const auto& [key, e] : expected) {
+    const OutputPrimitive& op = b.primitives[i++];
+    SCOPED_TRACE("node " + std::to_string(std::get<0>(key)) + " side " + std::to_string(std::get<2>(key)));
+    EXPECT_EQ(std::make_tuple(op.node, op.atlas, op.side), key);
+    back += op.side == 1;
+    EXPECT_EQ(op.positions_m, e.positions);
+    EXPECT_EQ(op.uv, e.uv);
+    EXPECT_EQ(op.indices, e.indices);
+    ASSERT_EQ(op.source.size(), e.source.size());
+    for (size_t t = 0; t < e.source.size(); ++t)
+      EXPECT_EQ(std::make_pair(op.source[t].prim, op.source[t].index), e.source[t]);
+    EXPECT_EQ(op.chart, e.chart);
+  }
+  EXPECT_EQ(back, 1u) << "the panel's back side";
 }
