@@ -3,14 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <deque>
 #include <numeric>
 #include <unordered_map>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include "exporter/groups.h"
 
@@ -21,44 +19,6 @@ namespace {
 double triangle_area(const glm::dvec3 p[3]) { return 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])); }
 
 using Key5 = std::array<double, 5>;
-
-// Ids for keys, equal exactly when the keys are (+0.0 so that -0.0 welds with 0.0):
-// a sort instead of a hash map, which at millions of vertices is several times
-// faster and gives the same ids every run.
-std::vector<uint32_t> weld(std::vector<Key5> keys) {
-  struct Hashed { uint64_t hash; uint32_t index; };
-  std::vector<Hashed> h(keys.size());
-  for (size_t i = 0; i < keys.size(); ++i) {
-    uint64_t x = 1469598103934665603ull;
-    for (double& v : keys[i]) {
-      v += 0.0;
-      uint64_t bits;
-      std::memcpy(&bits, &v, 8);
-      x = (x ^ bits) * 1099511628211ull;
-      x ^= x >> 29;
-    }
-    h[i] = {x, uint32_t(i)};
-  }
-  tbb::parallel_sort(h.begin(), h.end(), [](const Hashed& a, const Hashed& b) {
-    return a.hash < b.hash || (a.hash == b.hash && a.index < b.index);
-  });
-  // Equal keys have equal hashes; within a run of one hash (almost always a
-  // single key) keys are told apart exactly.
-  std::vector<uint32_t> id(keys.size());
-  uint32_t next = 0;
-  for (size_t i = 0; i < h.size();) {
-    size_t j = i;
-    while (j < h.size() && h[j].hash == h[i].hash) ++j;
-    for (size_t k = i; k < j; ++k) {
-      size_t same = k;
-      for (size_t r = i; r < k; ++r)
-        if (keys[h[r].index] == keys[h[k].index]) { same = r; break; }
-      id[h[k].index] = same == k ? next++ : id[h[same].index];
-    }
-    i = j;
-  }
-  return id;
-}
 
 // Welded ids of the corners of `members`, keyed per source vertex (so each
 // vertex is hashed once, however many triangles share it).
@@ -79,7 +39,8 @@ std::vector<std::array<uint32_t, 3>> weld_corners(const Scene& scene, const Surf
       corner[i][k] = uint32_t(sl[v]);
     }
   }
-  std::vector<uint32_t> ids = weld(std::move(keys));
+  uint32_t n_ids = 0;
+  std::vector<uint32_t> ids = weld(std::move(keys), &n_ids);
   for (auto& c : corner)
     for (uint32_t& k : c) k = ids[k];
   return corner;

@@ -1,8 +1,54 @@
 #include "exporter/groups.h"
 
 #include <algorithm>
+#include <cstring>
+
+#include <tbb/parallel_sort.h>
 
 namespace lumitex {
+
+template <size_t N>
+std::vector<uint32_t> weld(std::vector<std::array<double, N>> keys, uint32_t* count) {
+  struct Hashed { uint64_t hash; uint32_t index; };
+  std::vector<Hashed> h(keys.size());
+  for (size_t i = 0; i < keys.size(); ++i) {
+    uint64_t x = 1469598103934665603ull;
+    for (double& v : keys[i]) {
+      v += 0.0;
+      uint64_t bits;
+      std::memcpy(&bits, &v, 8);
+      x = (x ^ bits) * 1099511628211ull;
+      x ^= x >> 29;
+    }
+    h[i] = {x, uint32_t(i)};
+  }
+  tbb::parallel_sort(h.begin(), h.end(), [](const Hashed& a, const Hashed& b) {
+    return a.hash < b.hash || (a.hash == b.hash && a.index < b.index);
+  });
+  // Equal keys have equal hashes; within a run of one hash (almost always a
+  // single key) keys are told apart exactly. first[i] is the first key equal
+  // to key i.
+  std::vector<uint32_t> first(keys.size());
+  for (size_t i = 0; i < h.size();) {
+    size_t j = i;
+    while (j < h.size() && h[j].hash == h[i].hash) ++j;
+    for (size_t k = i; k < j; ++k) {
+      size_t same = k;
+      for (size_t r = i; r < k; ++r)
+        if (keys[h[r].index] == keys[h[k].index]) { same = r; break; }
+      first[h[k].index] = h[same].index;
+    }
+    i = j;
+  }
+  std::vector<uint32_t> id(keys.size());
+  uint32_t next = 0;
+  for (size_t i = 0; i < keys.size(); ++i) id[i] = first[i] == i ? next++ : id[first[i]];
+  *count = next;
+  return id;
+}
+
+template std::vector<uint32_t> weld<3>(std::vector<std::array<double, 3>>, uint32_t*);
+template std::vector<uint32_t> weld<5>(std::vector<std::array<double, 5>>, uint32_t*);
 
 Adjacency build_adjacency(const std::vector<std::array<uint32_t, 3>>& welded) {
   const uint32_t n = uint32_t(welded.size());

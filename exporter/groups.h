@@ -1,6 +1,7 @@
 // Indices grouped by a label, as compressed rows: group g holds
-// members[offsets[g] .. offsets[g + 1]), in ascending index order. And the
-// triangles' neighbours through shared edges, as compressed rows too.
+// members[offsets[g] .. offsets[g + 1]), in ascending index order. Ids for
+// equal keys (welding). And the triangles' neighbours through shared edges, as
+// compressed rows too.
 #pragma once
 
 #include <array>
@@ -26,6 +27,14 @@ inline Groups group_by_label(const std::vector<uint32_t>& label, uint32_t n_grou
   for (uint32_t i = 0; i < label.size(); ++i) g.members[fill[label[i]]++] = i;
   return g;
 }
+
+// Ids for keys, equal exactly when the keys are (+0.0 so that -0.0 welds with
+// 0.0), numbered in the order the keys first appear (so nearby corners keep
+// nearby ids, and lookups by id stay in cache); *count is how many. A sort of
+// the keys' hashes, not a hash map: at millions of keys several times faster,
+// and the same ids every run. N is 3 (positions) or 5 (positions and uv).
+template <size_t N>
+std::vector<uint32_t> weld(std::vector<std::array<double, N>> keys, uint32_t* count);
 
 // Triangle adjacency through shared welded edges: triangle t's neighbours are
 // neighbours[offsets[t] .. offsets[t + 1]), ascending, each once. Triangle o

@@ -11,7 +11,6 @@
 
 #include <meshoptimizer.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include "exporter/groups.h"
 #include "exporter/pipeline.h"
@@ -19,30 +18,6 @@
 namespace lumitex {
 
 namespace {
-
-// Ids for positions, equal exactly when the positions are (+0.0 so -0.0 welds).
-// The ids follow the positions' order (x, then y, then z, then index).
-std::vector<uint32_t> weld_positions(const std::vector<glm::dvec3>& p, uint32_t* count) {
-  // Each key is sorted with its index beside it, so a comparison reads two
-  // records being sorted, not two positions anywhere in p.
-  struct Keyed {
-    std::array<double, 3> key;
-    uint32_t index;
-  };
-  std::vector<Keyed> order(p.size());
-  for (size_t i = 0; i < p.size(); ++i) order[i] = {{p[i].x + 0.0, p[i].y + 0.0, p[i].z + 0.0}, uint32_t(i)};
-  tbb::parallel_sort(order.begin(), order.end(), [](const Keyed& a, const Keyed& b) {
-    return a.key < b.key || (a.key == b.key && a.index < b.index);
-  });
-  std::vector<uint32_t> id(p.size());
-  uint32_t next = 0;
-  for (size_t i = 0; i < order.size(); ++i) {
-    if (i > 0 && order[i].key == order[i - 1].key) id[order[i].index] = id[order[i - 1].index];
-    else id[order[i].index] = next++;
-  }
-  *count = next;
-  return id;
-}
 
 struct Region {
   glm::dvec3 normal{0.0}, point{0.0};
@@ -119,17 +94,18 @@ public:
 
 private:
   void gather() {
-    std::vector<glm::dvec3> all;
+    std::vector<std::array<double, 3>> keys;
     size_t n_positions = 0;
     for (const OutputPrimitive& p : in_) n_positions += p.positions_m.size();
-    all.reserve(n_positions);
+    keys.reserve(n_positions);
     for (const OutputPrimitive& p : in_) {
-      base_.push_back(uint32_t(all.size()));
-      all.insert(all.end(), p.positions_m.begin(), p.positions_m.end());
+      base_.push_back(uint32_t(keys.size()));
+      for (const glm::dvec3& q : p.positions_m) keys.push_back({q.x, q.y, q.z});
     }
-    welded_of_ = weld_positions(all, &n_welded_);
+    welded_of_ = weld(std::move(keys), &n_welded_);
     position_.resize(n_welded_);
-    for (size_t i = 0; i < all.size(); ++i) position_[welded_of_[i]] = all[i];
+    for (uint32_t p = 0; p < in_.size(); ++p)
+      for (size_t i = 0; i < in_[p].positions_m.size(); ++i) position_[welded_of_[base_[p] + i]] = in_[p].positions_m[i];
     double largest = 0;
     for (const glm::dvec3& q : position_) largest = std::max({largest, std::fabs(q.x), std::fabs(q.y), std::fabs(q.z)});
     min_height_ = 64.0 * double(FLT_EPSILON) * largest;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <map>
 #include <numeric>
 #include <tuple>
 
@@ -200,6 +201,39 @@ TEST(Charts, AdjacencyIsEveryOtherTriangleOnAnEdge) {
   EXPECT_GT(pairs, tris.size());  // the case has neighbours to find
   const std::vector<uint32_t>& n8 = adj.neighbours;
   EXPECT_TRUE(std::find(n8.begin() + adj.offsets[8], n8.begin() + adj.offsets[9], 3u) != n8.begin() + adj.offsets[9]);
+}
+
+TEST(Charts, WeldGivesEqualKeysOneIdNumberedInTheOrderTheyFirstAppear) {
+  // 5000 keys drawn from 300 distinct ones (coordinates of a few values, so
+  // many keys differ in one place only), -0.0 beside 0.0, against a map.
+  uint64_t rng = 7;
+  auto next = [&rng] { rng = rng * 6364136223846793005ull + 1442695040888963407ull; return uint32_t(rng >> 33); };
+  std::vector<std::array<double, 5>> distinct(300);
+  for (auto& k : distinct)
+    for (double& v : k) v = double(int(next() % 5) - 2) * 0.25;
+  distinct[0][2] = 0.0;
+  distinct[1] = distinct[0];
+  distinct[1][2] = -0.0;  // equal to key 0, in the other sign of zero
+  std::vector<std::array<double, 5>> keys(5000);
+  for (auto& k : keys) k = distinct[next() % distinct.size()];
+  keys[10] = distinct[0];
+  keys[11] = distinct[1];
+  uint32_t count = 0;
+  const std::vector<uint32_t> id = weld(keys, &count);
+  ASSERT_EQ(id.size(), keys.size());
+  std::map<std::array<double, 5>, uint32_t> want;  // -0.0 == 0.0 for the map's order too
+  for (size_t i = 0; i < keys.size(); ++i) {
+    auto [it, added] = want.insert({keys[i], uint32_t(want.size())});
+    ASSERT_EQ(id[i], it->second) << "key " << i << (added ? " (first seen)" : "");
+  }
+  EXPECT_EQ(count, want.size());
+  EXPECT_EQ(id[10], id[11]);
+  EXPECT_GT(count, 200u);  // the case has many keys to tell apart
+  // Positions (3 doubles) too.
+  std::vector<std::array<double, 3>> p = {{1, 2, 3}, {0.0, 1, 1}, {1, 2, 3}, {-0.0, 1, 1}, {1, 2, 3.5}};
+  const std::vector<uint32_t> pid = weld(p, &count);
+  EXPECT_EQ(pid, (std::vector<uint32_t>{0, 1, 0, 1, 2}));
+  EXPECT_EQ(count, 3u);
 }
 
 TEST(Charts, ComponentsGrowInParallelInTheSerialOrder) {
