@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 namespace lumitex {
@@ -57,32 +58,43 @@ Adjacency build_adjacency(const std::vector<std::array<uint32_t, 3>>& welded) {
     for (uint32_t w : t) n_vertices = std::max(n_vertices, w + 1);
   // The triangles at each vertex: its corners (3 t + k) grouped by vertex,
   // ascending, so a triangle with a corner repeated is there once per corner.
-  std::vector<uint32_t> vertex_of(size_t(n) * 3);
-  for (uint32_t t = 0; t < n; ++t)
-    for (int k = 0; k < 3; ++k) vertex_of[size_t(t) * 3 + k] = welded[t][k];
-  const Groups at = group_by_label(vertex_of, n_vertices);
+  const Groups at = group_by(size_t(n) * 3, n_vertices, [&welded](size_t c) { return welded[c / 3][c % 3]; });
   // Across an edge (a, b) of t: the other triangles at a that have b too. Two
   // distinct corners of a triangle are always the ends of one of its edges.
+  // Blocks of triangles in parallel, each into its own rows, then joined.
+  constexpr uint32_t kBlock = 1 << 16;
+  const uint32_t n_blocks = (n + kBlock - 1) / kBlock;
+  std::vector<std::vector<uint32_t>> rows(n_blocks);
   Adjacency adj;
   adj.offsets.assign(size_t(n) + 1, 0);
-  adj.neighbours.reserve(size_t(n) * 3);
-  std::vector<uint32_t> row;
-  for (uint32_t t = 0; t < n; ++t) {
-    row.clear();
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = welded[t][k], b = welded[t][(k + 1) % 3];
-      if (a == b) continue;
-      for (uint32_t i = at.offsets[a]; i < at.offsets[a + 1]; ++i) {
-        const uint32_t o = at.members[i] / 3;
-        const std::array<uint32_t, 3>& ow = welded[o];
-        if (o != t && (ow[0] == b || ow[1] == b || ow[2] == b)) row.push_back(o);
+  tbb::parallel_for(uint32_t(0), n_blocks, [&](uint32_t blk) {
+    const uint32_t end = uint32_t(std::min<size_t>(n, size_t(blk + 1) * kBlock));
+    std::vector<uint32_t>& out = rows[blk];
+    out.reserve(3 * size_t(end - blk * kBlock));  // a closed mesh's share
+    std::vector<uint32_t> row;
+    for (uint32_t t = blk * kBlock; t < end; ++t) {
+      row.clear();
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = welded[t][k], b = welded[t][(k + 1) % 3];
+        if (a == b) continue;
+        for (uint32_t i = at.offsets[a]; i < at.offsets[a + 1]; ++i) {
+          const uint32_t o = at.members[i] / 3;
+          const std::array<uint32_t, 3>& ow = welded[o];
+          if (o != t && (ow[0] == b || ow[1] == b || ow[2] == b)) row.push_back(o);
+        }
       }
+      std::sort(row.begin(), row.end());
+      row.erase(std::unique(row.begin(), row.end()), row.end());
+      out.insert(out.end(), row.begin(), row.end());
+      adj.offsets[t + 1] = uint32_t(row.size());  // the row's length, summed below
     }
-    std::sort(row.begin(), row.end());
-    row.erase(std::unique(row.begin(), row.end()), row.end());
-    adj.neighbours.insert(adj.neighbours.end(), row.begin(), row.end());
-    adj.offsets[t + 1] = uint32_t(adj.neighbours.size());
-  }
+  });
+  for (size_t t = 0; t < n; ++t) adj.offsets[t + 1] += adj.offsets[t];
+  adj.neighbours.resize(adj.offsets[n]);
+  tbb::parallel_for(uint32_t(0), n_blocks, [&](uint32_t blk) {
+    std::copy(rows[blk].begin(), rows[blk].end(), adj.neighbours.begin() + adj.offsets[blk * kBlock]);
+    std::vector<uint32_t>().swap(rows[blk]);
+  });
   return adj;
 }
 

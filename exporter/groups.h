@@ -16,16 +16,22 @@ struct Groups {
   std::vector<uint32_t> members;  // label.size()
 };
 
-// label[i] < n_groups for every i.
-inline Groups group_by_label(const std::vector<uint32_t>& label, uint32_t n_groups) {
+// Indices 0 .. n - 1 grouped by label_of(i), which is below n_groups.
+template <class LabelOf>
+Groups group_by(size_t n, uint32_t n_groups, LabelOf&& label_of) {
   Groups g;
   g.offsets.assign(size_t(n_groups) + 1, 0);
-  g.members.resize(label.size());
-  for (uint32_t l : label) ++g.offsets[size_t(l) + 1];
+  g.members.resize(n);
+  for (size_t i = 0; i < n; ++i) ++g.offsets[size_t(label_of(i)) + 1];
   for (size_t c = 0; c < n_groups; ++c) g.offsets[c + 1] += g.offsets[c];
   std::vector<uint32_t> fill(g.offsets.begin(), g.offsets.end() - 1);
-  for (uint32_t i = 0; i < label.size(); ++i) g.members[fill[label[i]]++] = i;
+  for (size_t i = 0; i < n; ++i) g.members[fill[label_of(i)]++] = uint32_t(i);
   return g;
+}
+
+// label[i] < n_groups for every i.
+inline Groups group_by_label(const std::vector<uint32_t>& label, uint32_t n_groups) {
+  return group_by(label.size(), n_groups, [&label](size_t i) { return label[i]; });
 }
 
 // Ids for keys, equal exactly when the keys are (+0.0 so that -0.0 welds with

@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include <meshoptimizer.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "exporter/groups.h"
@@ -141,47 +142,63 @@ private:
     const Adjacency adj = build_adjacency(welded);
     const std::vector<uint32_t>& off = adj.offsets;
     const std::vector<uint32_t>& nb = adj.neighbours;
+    // A region never leaves its primitive, whose triangles are one range of
+    // tris_, so the primitives grow in parallel, each with its seeds in order;
+    // the regions are then numbered primitive after primitive, as one serial
+    // loop over the seeds would number them. `done` is shared: a primitive
+    // reads and writes only its own entries.
     std::vector<uint8_t> done(tris_.size(), 0);
-    std::vector<uint32_t> queue;
-    for (uint32_t seed = 0; seed < tris_.size(); ++seed) {
-      if (done[seed]) continue;
-      const uint32_t rid = uint32_t(regions_.size());
-      Region r;
-      glm::dvec3 n = normal_of(tris_[seed].w);
-      r.normal = glm::length(n) > 0 ? glm::normalize(n) : glm::dvec3(0.0);
-      r.point = position_[tris_[seed].w[0]];
-      const uint32_t prim = tri_prim_[seed];
-      const uint32_t chart = in_[prim].chart[tri_local_[seed]];
-      const OutputPrimitive& op = in_[prim];
-      const double texels = double(sizes_[op.atlas]);
-      if (charts_[chart].from_uv1) {
-        r.check_uv = true;
-        const uint32_t* li = &op.indices[3 * tri_local_[seed]];
-        r.e1 = op.positions_m[li[1]] - op.positions_m[li[0]];
-        r.e2 = op.positions_m[li[2]] - op.positions_m[li[0]];
-        r.point = op.positions_m[li[0]];
-        r.uv0 = glm::dvec2(op.uv[li[0]]);
-        r.du1 = glm::dvec2(op.uv[li[1]]) - r.uv0;
-        r.du2 = glm::dvec2(op.uv[li[2]]) - r.uv0;
-        r.g11 = glm::dot(r.e1, r.e1); r.g12 = glm::dot(r.e1, r.e2); r.g22 = glm::dot(r.e2, r.e2);
-        r.det = r.g11 * r.g22 - r.g12 * r.g12;
-      }
-      regions_.push_back(r);
-      done[seed] = 1;
-      tris_[seed].region = rid;
-      queue.assign(1, seed);
-      const bool usable = glm::length(n) > 0 && (!r.check_uv || r.det > 0);
-      for (size_t qi = 0; usable && qi < queue.size(); ++qi) {
-        uint32_t t = queue[qi];
-        for (uint32_t k = off[t]; k < off[t + 1]; ++k) {
-          uint32_t o = nb[k];
-          if (done[o] || tri_prim_[o] != prim || in_[prim].chart[tri_local_[o]] != chart) continue;
-          if (!joins(r, o, texels)) continue;
-          done[o] = 1;
-          tris_[o].region = rid;
-          queue.push_back(o);
+    std::vector<uint32_t> first_tri(in_.size() + 1, 0);
+    for (uint32_t p = 0; p < in_.size(); ++p) first_tri[p + 1] = first_tri[p] + uint32_t(in_[p].indices.size() / 3);
+    std::vector<std::vector<Region>> grown(in_.size());
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(in_.size())), [&](const tbb::blocked_range<uint32_t>& range) {
+      std::vector<uint32_t> queue;
+      for (uint32_t prim = range.begin(); prim != range.end(); ++prim) {
+        const OutputPrimitive& op = in_[prim];
+        const double texels = double(sizes_[op.atlas]);
+        for (uint32_t seed = first_tri[prim]; seed < first_tri[prim + 1]; ++seed) {
+          if (done[seed]) continue;
+          const uint32_t rid = uint32_t(grown[prim].size());  // within the primitive, for now
+          Region r;
+          glm::dvec3 n = normal_of(tris_[seed].w);
+          r.normal = glm::length(n) > 0 ? glm::normalize(n) : glm::dvec3(0.0);
+          r.point = position_[tris_[seed].w[0]];
+          const uint32_t chart = op.chart[tri_local_[seed]];
+          if (charts_[chart].from_uv1) {
+            r.check_uv = true;
+            const uint32_t* li = &op.indices[3 * tri_local_[seed]];
+            r.e1 = op.positions_m[li[1]] - op.positions_m[li[0]];
+            r.e2 = op.positions_m[li[2]] - op.positions_m[li[0]];
+            r.point = op.positions_m[li[0]];
+            r.uv0 = glm::dvec2(op.uv[li[0]]);
+            r.du1 = glm::dvec2(op.uv[li[1]]) - r.uv0;
+            r.du2 = glm::dvec2(op.uv[li[2]]) - r.uv0;
+            r.g11 = glm::dot(r.e1, r.e1); r.g12 = glm::dot(r.e1, r.e2); r.g22 = glm::dot(r.e2, r.e2);
+            r.det = r.g11 * r.g22 - r.g12 * r.g12;
+          }
+          grown[prim].push_back(r);
+          done[seed] = 1;
+          tris_[seed].region = rid;
+          queue.assign(1, seed);
+          const bool usable = glm::length(n) > 0 && (!r.check_uv || r.det > 0);
+          for (size_t qi = 0; usable && qi < queue.size(); ++qi) {
+            uint32_t t = queue[qi];
+            for (uint32_t k = off[t]; k < off[t + 1]; ++k) {
+              uint32_t o = nb[k];
+              if (tri_prim_[o] != prim || done[o] || op.chart[tri_local_[o]] != chart) continue;
+              if (!joins(r, o, texels)) continue;
+              done[o] = 1;
+              tris_[o].region = rid;
+              queue.push_back(o);
+            }
+          }
         }
       }
+    });
+    for (uint32_t p = 0; p < in_.size(); ++p) {
+      const uint32_t base = uint32_t(regions_.size());
+      for (uint32_t t = first_tri[p]; t < first_tri[p + 1]; ++t) tris_[t].region += base;
+      regions_.insert(regions_.end(), grown[p].begin(), grown[p].end());
     }
   }
 

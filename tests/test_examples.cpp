@@ -286,6 +286,13 @@ TEST(Examples, SameBytesForAnyThreadCount) {
     EXPECT_EQ(a.baked.primitives[i].uv, b.baked.primitives[i].uv);
     EXPECT_EQ(a.baked.primitives[i].indices, b.baked.primitives[i].indices);
   }
+  // The simplified meshes (regions and adjacency are built in parallel).
+  ASSERT_TRUE(a.baked.is_simplified);
+  ASSERT_EQ(a.baked.simplified.size(), b.baked.simplified.size());
+  for (size_t i = 0; i < a.baked.simplified.size(); ++i) {
+    EXPECT_EQ(a.baked.simplified[i].positions_m, b.baked.simplified[i].positions_m);
+    EXPECT_EQ(a.baked.simplified[i].indices, b.baked.simplified[i].indices);
+  }
   // And the files the CLI writes.
   std::string o1 = test::temp_dir("det1"), o2 = test::temp_dir("det2");
   std::string in = test::source_path("examples/lit_panel/scene.gltf");

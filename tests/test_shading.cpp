@@ -201,6 +201,36 @@ TEST(Charts, AdjacencyIsEveryOtherTriangleOnAnEdge) {
   EXPECT_GT(pairs, tris.size());  // the case has neighbours to find
   const std::vector<uint32_t>& n8 = adj.neighbours;
   EXPECT_TRUE(std::find(n8.begin() + adj.offsets[8], n8.begin() + adj.offsets[9], 3u) != n8.begin() + adj.offsets[9]);
+
+  // A grid of 180,000 triangles (blocks of triangles are done in parallel),
+  // against each edge's triangles from a map, 1 and 2 threads.
+  const uint32_t g = 300;
+  std::vector<std::array<uint32_t, 3>> grid;
+  for (uint32_t j = 0; j < g; ++j)
+    for (uint32_t i = 0; i < g; ++i) {
+      const uint32_t a = j * (g + 1) + i;
+      grid.push_back({a, a + 1, a + g + 2});
+      grid.push_back({a, a + g + 2, a + g + 1});
+    }
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> on_edge;
+  for (uint32_t t = 0; t < grid.size(); ++t)
+    for (const auto& e : edges(grid[t])) on_edge[e].push_back(t);
+  for (int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    const Adjacency big = build_adjacency(grid);
+    ASSERT_EQ(big.offsets.size(), grid.size() + 1);
+    size_t mismatched = 0;
+    for (uint32_t t = 0; t < grid.size(); ++t) {
+      std::vector<uint32_t> want;
+      for (const auto& e : edges(grid[t]))
+        for (uint32_t o : on_edge[e])
+          if (o != t) want.push_back(o);
+      std::sort(want.begin(), want.end());
+      const std::vector<uint32_t> got(big.neighbours.begin() + big.offsets[t], big.neighbours.begin() + big.offsets[t + 1]);
+      mismatched += got != want;
+    }
+    EXPECT_EQ(mismatched, 0u) << threads << " thread(s)";
+  }
 }
 
 TEST(Charts, WeldGivesEqualKeysOneIdNumberedInTheOrderTheyFirstAppear) {
