@@ -48,6 +48,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(meshoptimizer REQUIRED)
+find_package(tsl-robin-map REQUIRED)
 
 set(LUMITEX_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
@@ -69,7 +70,7 @@ add_library(lumitex_engine STATIC
   exporter/measure.cpp
   exporter/simplify.cpp)
 target_include_directories(lumitex_engine PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(lumitex_engine PUBLIC glm::glm TBB::tbb PRIVATE meshoptimizer::meshoptimizer)
+target_link_libraries(lumitex_engine PUBLIC glm::glm TBB::tbb PRIVATE meshoptimizer::meshoptimizer tsl::robin_map)
 target_compile_options(lumitex_engine PRIVATE ${LUMITEX_WARNINGS})
 
 # Readers and writers. tinygltf is compiled here (one translation unit) rather

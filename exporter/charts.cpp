@@ -39,8 +39,7 @@ std::vector<std::array<uint32_t, 3>> weld_corners(const Scene& scene, const Surf
       corner[i][k] = uint32_t(sl[v]);
     }
   }
-  uint32_t n_ids = 0;
-  std::vector<uint32_t> ids = weld(std::move(keys), &n_ids);
+  std::vector<uint32_t> ids = weld(std::move(keys));
   for (auto& c : corner)
     for (uint32_t& k : c) k = ids[k];
   return corner;

@@ -44,7 +44,7 @@ std::vector<uint32_t> weld(std::vector<std::array<double, N>> keys, uint32_t* co
   std::vector<uint32_t> id(keys.size());
   uint32_t next = 0;
   for (size_t i = 0; i < keys.size(); ++i) id[i] = first[i] == i ? next++ : id[first[i]];
-  *count = next;
+  if (count) *count = next;
   return id;
 }
 

@@ -13,7 +13,7 @@ namespace lumitex {
 
 struct Groups {
   std::vector<uint32_t> offsets;  // n_groups + 1
-  std::vector<uint32_t> members;  // label.size()
+  std::vector<uint32_t> members;  // one per index grouped
 };
 
 // Indices 0 .. n - 1 grouped by label_of(i), which is below n_groups.
@@ -36,11 +36,12 @@ inline Groups group_by_label(const std::vector<uint32_t>& label, uint32_t n_grou
 
 // Ids for keys, equal exactly when the keys are (+0.0 so that -0.0 welds with
 // 0.0), numbered in the order the keys first appear (so nearby corners keep
-// nearby ids, and lookups by id stay in cache); *count is how many. A sort of
-// the keys' hashes, not a hash map: at millions of keys several times faster,
-// and the same ids every run. N is 3 (positions) or 5 (positions and uv).
+// nearby ids, and lookups by id stay in cache); *count, if given, is how many.
+// A sort of the keys' hashes, not a hash map: at millions of keys several
+// times faster, and the same ids every run. N is 3 (positions) or 5
+// (positions and uv).
 template <size_t N>
-std::vector<uint32_t> weld(std::vector<std::array<double, N>> keys, uint32_t* count);
+std::vector<uint32_t> weld(std::vector<std::array<double, N>> keys, uint32_t* count = nullptr);
 
 // Triangle adjacency through shared welded edges: triangle t's neighbours are
 // neighbours[offsets[t] .. offsets[t + 1]), ascending, each once. Triangle o

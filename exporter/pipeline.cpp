@@ -15,6 +15,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tsl/robin_map.h>
 
 namespace lumitex {
 
@@ -44,41 +45,6 @@ DensitySummary summarize(std::vector<double> v) {
   return d;
 }
 
-// A chart's vertices: (primitive << 32 | vertex) to a number, by linear
-// probing in a table reused chart after chart (a node-based hash map spent
-// most of its time in malloc and free).
-class ChartVertices {
-public:
-  void reset(size_t max_keys) {
-    size_t cap = 16;
-    while (cap < 2 * max_keys) cap <<= 1;
-    if (slots_.size() < cap) slots_.resize(cap);
-    mask_ = cap - 1;
-    std::fill_n(slots_.begin(), cap, Slot{kEmpty, 0});
-  }
-  // The number stored for `key`, or `next` stored for it (and *added set).
-  uint32_t find_or_add(uint64_t key, uint32_t next, bool* added) {
-    for (size_t i = size_t((key * 0x9E3779B97F4A7C15ull) >> 32) & mask_;; i = (i + 1) & mask_) {
-      Slot& s = slots_[i];
-      if (s.key == key) { *added = false; return s.value; }
-      if (s.key == kEmpty) {
-        s = {key, next};
-        *added = true;
-        return next;
-      }
-    }
-  }
-
-private:
-  static constexpr uint64_t kEmpty = ~uint64_t(0);  // no primitive has index 2^32 - 1
-  struct Slot {
-    uint64_t key;
-    uint32_t value;
-  };
-  std::vector<Slot> slots_;
-  size_t mask_ = 0;
-};
-
 }  // namespace
 
 std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const Surface& surface,
@@ -99,11 +65,14 @@ std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const S
   // Calls visit(t, k, n, added, q, primitive, vertex) for corner q of each
   // triangle t of chart ci, in order: the corner is in piece k (made on first
   // use), and its vertex is number n of that piece, new there if `added`.
-  auto for_each_corner = [&](size_t ci, ChartVertices& seen, auto&& visit) {
+  auto for_each_corner = [&](size_t ci, auto&& visit) {
     const Chart& c = charts[ci];
     std::vector<Piece>& ps = pieces[ci];
     std::vector<uint32_t> counts(ps.size(), 0);
-    seen.reset(3 * c.triangles.size());
+    // (primitive << 32 | vertex) to its number in its piece: an open-addressing
+    // map (Debian's robin-map-dev), one allocation per chart; a node-based hash
+    // map spent most of its time in malloc and free.
+    tsl::robin_map<uint64_t, uint32_t> seen(3 * c.triangles.size());
     for (size_t t = 0; t < c.triangles.size(); ++t) {
       const SurfaceTriangle& st = surface.triangles[c.triangles[t]];
       const Primitive& pr = scene.primitives[st.prim];
@@ -115,17 +84,15 @@ std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const S
       }
       for (int q = 0; q < 3; ++q) {
         const uint32_t v = pr.indices[3 * st.index + q];
-        bool added = false;
-        const uint32_t n = seen.find_or_add((uint64_t(st.prim) << 32) | v, counts[k], &added);
+        const auto [it, added] = seen.try_emplace((uint64_t(st.prim) << 32) | v, counts[k]);
         counts[k] += added;
-        visit(t, k, n, added, q, pr, v);
+        visit(t, k, it->second, added, q, pr, v);
       }
     }
   };
   tbb::parallel_for(tbb::blocked_range<size_t>(0, charts.size()), [&](const tbb::blocked_range<size_t>& r) {
-    ChartVertices seen;
     for (size_t ci = r.begin(); ci != r.end(); ++ci)
-      for_each_corner(ci, seen, [&](size_t, size_t k, uint32_t, bool added, int q, const Primitive&, uint32_t) {
+      for_each_corner(ci, [&](size_t, size_t k, uint32_t, bool added, int q, const Primitive&, uint32_t) {
         pieces[ci][k].vertices += added;
         pieces[ci][k].triangles += q == 0;
       });
@@ -160,7 +127,6 @@ std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const S
     op.chart.resize(size_of[o].second);
   });
   tbb::parallel_for(tbb::blocked_range<size_t>(0, charts.size()), [&](const tbb::blocked_range<size_t>& r) {
-    ChartVertices seen;
     std::vector<uint32_t> written;  // triangles of each piece so far
     for (size_t ci = r.begin(); ci != r.end(); ++ci) {
       const Chart& c = charts[ci];
@@ -169,7 +135,7 @@ std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const S
       written.assign(pieces[ci].size(), 0);
       // Inside a chart a source vertex has one chart position, so vertices the
       // source shares stay shared; across charts (seams) they are duplicated.
-      for_each_corner(ci, seen, [&](size_t t, size_t k, uint32_t n, bool added, int q, const Primitive& pr, uint32_t v) {
+      for_each_corner(ci, [&](size_t t, size_t k, uint32_t n, bool added, int q, const Primitive& pr, uint32_t v) {
         const Piece& pc = pieces[ci][k];
         OutputPrimitive& op = out[pc.output];
         const uint32_t vertex = pc.first_vertex + n;

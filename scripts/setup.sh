@@ -9,7 +9,7 @@ cd "$top"
 
 packages=(cmake g++ make pkg-config libglm-dev libtbb-dev libopenimageio-dev
   libdraco-dev draco libtinygltf-dev nlohmann-json3-dev libstb-dev libgtest-dev zlib1g-dev libmeshoptimizer-dev
-  libdeflate-dev libspng-dev libturbojpeg0-dev
+  libdeflate-dev libspng-dev libturbojpeg0-dev robin-map-dev
   python3)
 
 missing=()
