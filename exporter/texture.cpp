@@ -22,7 +22,10 @@ TextureSampler::TextureSampler(const Texture& t, float lod) {
 }
 
 glm::vec4 sample_level(const TextureLevel& lv, Wrap ws, Wrap wt, glm::vec2 uv) {
-  return TextureSampler::bilinear<false>(TextureSampler::level(lv, ws, wt), uv);
+  const TextureSampler::Lanes v = TextureSampler::bilinear<false>(TextureSampler::level(lv, ws, wt), uv);
+  glm::vec4 out;
+  std::memcpy(&out, &v, sizeof out);
+  return out;
 }
 
 glm::vec4 sample_texture(const Texture& t, glm::vec2 uv, float lod) { return TextureSampler(t, lod)(uv); }

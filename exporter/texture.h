@@ -3,6 +3,7 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <glm/glm.hpp>
 
 #include "exporter/scene.h"
@@ -41,17 +42,25 @@ private:
     Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
   };
   static Level level(const TextureLevel& lv, Wrap ws, Wrap wt) { return {lv.texels.data(), lv.width, lv.height, ws, wt}; }
+  // Four floats in one vector register (SSE on x86-64, NEON on ARM): each
+  // lane does what glm's vec4 operators do to one component, so the floats
+  // are glm's, in a quarter of the instructions (GCC leaves glm's scalar).
+  typedef float Lanes __attribute__((vector_size(16)));
   template <bool kInside>
   glm::vec4 sample(glm::vec2 uv) const {
-    const glm::vec4 a = bilinear<kInside>(a_, uv);
-    if (!two_) return a;
-    const glm::vec4 b = bilinear<kInside>(b_, uv);
-    return a + (b - a) * f_;
+    Lanes v = bilinear<kInside>(a_, uv);
+    if (two_) {
+      const Lanes b = bilinear<kInside>(b_, uv);
+      v = v + (b - v) * f_;
+    }
+    glm::vec4 out;
+    std::memcpy(&out, &v, sizeof out);
+    return out;
   }
   // kInside: the caller knows the taps lie inside the level (inside() below),
   // so no coordinate is brought near the texture and no tap wrapped.
   template <bool kInside>
-  static glm::vec4 bilinear(const Level& lv, glm::vec2 uv);
+  static Lanes bilinear(const Level& lv, glm::vec2 uv);
   // x = u w - 0.5 (the tap coordinate bilinear() works out) within [0, w - 1)
   // by a margin at both ends of the segment, and the same for v. The steps
   // are monotonic, so the uvs between stay between the ends but for the
@@ -95,7 +104,11 @@ inline int ifloor(float x) {
 // Indices of the two taps i and i+1 along one axis.
 inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
   if (w == Wrap::Repeat) {
-    int m = unsigned(i) < unsigned(n) ? i : wrap_index(i, n, w);
+    // The copy next to the texture without a division (uv in [1, 2), as a
+    // texture repeated twice across a face has it, or in [-1, 0)).
+    int m = unsigned(i) < unsigned(n) ? i
+          : unsigned(i - n) < unsigned(n) ? i - n
+          : unsigned(i + n) < unsigned(n) ? i + n : wrap_index(i, n, w);
     *a = m;
     *b = m + 1 == n ? 0 : m + 1;
   } else if (w == Wrap::ClampToEdge) {
@@ -112,7 +125,7 @@ inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
 // Always inlined: GCC otherwise keeps it a call per texel (9 % more instructions
 // in `lumitex_bench kernel` at 50 texels/m, counted by callgrind).
 template <bool kInside>
-[[gnu::always_inline]] inline glm::vec4 TextureSampler::bilinear(const Level& lv, glm::vec2 uv) {
+[[gnu::always_inline]] inline TextureSampler::Lanes TextureSampler::bilinear(const Level& lv, glm::vec2 uv) {
   using namespace texture_detail;
   // Texel centres sit at (i + 0.5) / n. Repeat modes are periodic, so far-away
   // coordinates are brought near the texture first (keeps float precision and
@@ -132,8 +145,14 @@ template <bool kInside>
   }
   const glm::vec4* row_a = lv.texels + size_t(ya) * lv.width;
   const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
-  glm::vec4 top = row_a[xa] + (row_a[xb] - row_a[xa]) * tx;
-  glm::vec4 bottom = row_b[xa] + (row_b[xb] - row_b[xa]) * tx;
+  static_assert(sizeof(glm::vec4) == sizeof(Lanes));
+  Lanes aa, ab, ba, bb;
+  std::memcpy(&aa, row_a + xa, sizeof aa);
+  std::memcpy(&ab, row_a + xb, sizeof ab);
+  std::memcpy(&ba, row_b + xa, sizeof ba);
+  std::memcpy(&bb, row_b + xb, sizeof bb);
+  const Lanes top = aa + (ab - aa) * tx;
+  const Lanes bottom = ba + (bb - ba) * tx;
   return top + (bottom - top) * ty;
 }
 

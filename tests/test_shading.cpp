@@ -129,6 +129,56 @@ TEST(Texture, BilinearAndWrapModes) {
   EXPECT_NEAR(sample_texture(t, {0.3f, 0.5f}, 10).r, 0.5f, 1e-6);
 }
 
+// The pair of taps along an axis is each tap's own wrap, for every index a
+// lookup can give (the copies next to the texture take no division).
+TEST(Texture, WrapPairIsEachTapsWrap) {
+  for (Wrap w : {Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat})
+    for (int n : {1, 2, 5, 37})
+      for (int i = -4 * n - 3; i <= 4 * n + 3; ++i) {
+        int a = -1, b = -1;
+        texture_detail::wrap_pair(i, n, w, &a, &b);
+        ASSERT_EQ(a, texture_detail::wrap_index(i, n, w)) << int(w) << " n " << n << " i " << i;
+        ASSERT_EQ(b, texture_detail::wrap_index(i + 1, n, w)) << int(w) << " n " << n << " i " << i;
+      }
+}
+
+// A lookup is glm's arithmetic on each component: the blend of the two taps
+// of each row by tx, of the rows by ty, of the two levels by the lod's
+// fraction, in that order, bit for bit.
+TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
+  Texture t;
+  TextureLevel lv;
+  lv.width = 13;
+  lv.height = 7;
+  for (int i = 0; i < lv.width * lv.height; ++i)
+    lv.texels.push_back(glm::vec4(std::sin(i * 0.37f), std::cos(i * 0.11f), float(i % 7) * 0.3f, 1.0f / float(i + 1)));
+  t.levels.push_back(lv);
+  build_mips(t);
+  auto level = [](const TextureLevel& l, glm::vec2 uv) {  // Repeat, uv in [0, 2)
+    const float x = uv.x * float(l.width) - 0.5f, y = uv.y * float(l.height) - 0.5f;
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    const float tx = x - float(x0), ty = y - float(y0);
+    auto at = [&](int i, int j) {
+      return l.texels[size_t(texture_detail::wrap_index(j, l.height, Wrap::Repeat)) * l.width +
+                      size_t(texture_detail::wrap_index(i, l.width, Wrap::Repeat))];
+    };
+    const glm::vec4 top = at(x0, y0) + (at(x0 + 1, y0) - at(x0, y0)) * tx;
+    const glm::vec4 bottom = at(x0, y0 + 1) + (at(x0 + 1, y0 + 1) - at(x0, y0 + 1)) * tx;
+    return top + (bottom - top) * ty;
+  };
+  uint64_t rng = 7;
+  auto next = [&rng] { rng = rng * 6364136223846793005ull + 1442695040888963407ull; return float(rng >> 40) / float(1 << 24); };
+  for (int k = 0; k < 2000; ++k) {
+    const glm::vec2 uv(2.0f * next(), 2.0f * next());
+    const glm::vec4 one = sample_level(t.levels[0], Wrap::Repeat, Wrap::Repeat, uv), want_one = level(t.levels[0], uv);
+    ASSERT_EQ(std::memcmp(&one, &want_one, sizeof one), 0) << uv.x << ", " << uv.y;
+    const float lod = 0.25f + 0.5f * next();  // between levels 0 and 1
+    const glm::vec4 a = level(t.levels[0], uv), b = level(t.levels[1], uv);
+    const glm::vec4 want = a + (b - a) * lod, got = sample_texture(t, uv, lod);
+    ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << uv.x << ", " << uv.y << " lod " << lod;
+  }
+}
+
 // The bake's span path: where inside(from, to) holds, every uv stepped from
 // `from` as the bake steps it samples the same floats with no wrap as with it,
 // for each wrap mode, one level or two; a span that crosses an edge is not inside.
