@@ -29,6 +29,9 @@ if(LUMITEX_SANITIZE OR LUMITEX_FUZZ)
   add_compile_definitions(LUMITEX_SANITIZED=1)
   if(LUMITEX_FUZZ)
     add_compile_options(-fsanitize=fuzzer-no-link)
+    # The convention libpng and libspng fuzz under: checksums a mutated input
+    # cannot fix up are not enforced, so the fuzzer reaches what lies behind them.
+    add_compile_definitions(FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION=1)
   endif()
 endif()
 option(LUMITEX_BENCH "Build the benchmark tools" ON)
@@ -145,7 +148,7 @@ add_custom_target(blender_addon ALL DEPENDS ${CMAKE_BINARY_DIR}/lumitex_blender_
 
 if(LUMITEX_BENCH)
   add_executable(lumitex_bench scripts/bench/bench_bake.cpp)
-  target_link_libraries(lumitex_bench PRIVATE lumitex_formats ZLIB::ZLIB)
+  target_link_libraries(lumitex_bench PRIVATE lumitex_cli lumitex_formats ZLIB::ZLIB PkgConfig::SPNG)
 endif()
 
 if(LUMITEX_TESTS)
@@ -155,7 +158,7 @@ endif()
 
 # libFuzzer targets (clang): cmake -DLUMITEX_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh).
 if(LUMITEX_FUZZ)
-  foreach(target fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader)
+  foreach(target fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader fuzz_png)
     add_executable(${target} tests/fuzz/${target}.cpp)
     target_link_libraries(${target} PRIVATE lumitex_formats)
     target_link_options(${target} PRIVATE -fsanitize=fuzzer)

@@ -3,8 +3,9 @@
 // the 8x8 ordered dither of smooth light repeats, and deflate's matches find
 // it) or every row Paeth-filtered (type 4: texture detail and noise), whichever
 // compresses a sample of the rows smaller; docs/BENCHMARKS.md, "PNG".
-// Reading: libspng (Debian's libspng-dev), samples as stored (no gamma
-// applied), the same values OpenImageIO gave.
+// Reading: lumitex's own reader around libdeflate for non-interlaced 8- and
+// 16-bit images, libspng (Debian's libspng-dev) for the rest; samples as
+// stored (no gamma applied), the same values OpenImageIO gave.
 #include "formats/png_codec.h"
 
 #include <libdeflate.h>
@@ -140,7 +141,9 @@ bool png_size(const uint8_t* bytes, size_t size, int* width, int* height) {
   return true;
 }
 
-std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out) {
+// libspng, for what lumitex's own reader leaves to it: interlaced images and
+// samples of 1, 2 or 4 bits.
+std::string decode_png_spng(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out) {
   std::unique_ptr<spng_ctx, SpngFree> ctx(spng_ctx_new(0));
   if (!ctx) return "out of memory for the PNG decoder";
   int e = spng_set_png_buffer(ctx.get(), bytes, size);
@@ -177,6 +180,271 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
     e = spng_decode_image(ctx.get(), out->rgba8.data(), n, fmt, SPNG_DECODE_TRNS);
   }
   if (e) return spng_strerror(e);
+  return std::string();
+}
+
+namespace {
+
+uint32_t be32(const uint8_t* p) { return uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | p[3]; }
+
+// Paeth's predictor (PNG 9.4) for the bpp bytes of one pixel at once, in the
+// 16-bit lanes of one vector (SSE2 on x86-64, NEON on ARM): a row's bytes
+// depend on the pixel before, so lanes across a pixel are what runs in
+// parallel. Rows are read up to 8 bytes past a pixel (the buffer is padded);
+// only the pixel's bytes are written.
+typedef int16_t Lanes16 __attribute__((vector_size(16)));
+typedef uint8_t Bytes8 __attribute__((vector_size(8)));
+
+template <size_t kBpp>
+void unpaeth_row(uint8_t* r, const uint8_t* prev, size_t n) {
+  auto load = [](const uint8_t* p) {
+    Bytes8 b;
+    std::memcpy(&b, p, 8);
+    return __builtin_convertvector(b, Lanes16);
+  };
+  for (size_t i = 0; i < kBpp; ++i) r[i] = uint8_t(r[i] + prev[i]);  // the predictor is the byte above
+  Lanes16 a = load(r), c = load(prev);
+  for (size_t i = kBpp; i < n; i += kBpp) {
+    const Lanes16 b = load(prev + i), x = load(r + i);
+    const Lanes16 p = b - c, q = a - c, pc0 = p + q;
+    const Lanes16 pa = p < 0 ? -p : p, pb = q < 0 ? -q : q, pc = pc0 < 0 ? -pc0 : pc0;
+    const Lanes16 pred = (pa <= pb) & (pa <= pc) ? a : (pb <= pc ? b : c);
+    const Lanes16 v = (x + pred) & 0xFF;
+    const Bytes8 out = __builtin_convertvector(v, Bytes8);
+    uint64_t bytes;  // through a general register: a copy of kBpp bytes went by the stack
+    std::memcpy(&bytes, &out, 8);
+    if constexpr (__BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__) {
+      for (size_t k = 0; k < kBpp; ++k) r[i + k] = out[k];
+    } else if constexpr (kBpp == 3 || kBpp == 6) {
+      const uint32_t head = uint32_t(bytes);
+      std::memcpy(r + i, &head, kBpp - kBpp / 3);
+      r[i + kBpp - 1] = uint8_t(bytes >> (8 * (kBpp - 1)));
+      if constexpr (kBpp == 6) r[i + 4] = uint8_t(bytes >> 32);
+    } else {
+      std::memcpy(r + i, &bytes, kBpp);
+    }
+    a = v;
+    c = b;
+  }
+}
+
+// One row's filter undone in place (PNG 9.2-9.4); prev is the row above,
+// already unfiltered (zeros above the first).
+void unfilter_row(uint8_t type, uint8_t* r, const uint8_t* prev, size_t n, size_t bpp) {
+  switch (type) {
+    case 1:
+      for (size_t i = bpp; i < n; ++i) r[i] = uint8_t(r[i] + r[i - bpp]);
+      break;
+    case 2:
+      for (size_t i = 0; i < n; ++i) r[i] = uint8_t(r[i] + prev[i]);
+      break;
+    case 3:
+      for (size_t i = 0; i < bpp; ++i) r[i] = uint8_t(r[i] + (prev[i] >> 1));
+      for (size_t i = bpp; i < n; ++i) r[i] = uint8_t(r[i] + ((unsigned(r[i - bpp]) + prev[i]) >> 1));
+      break;
+    case 4:
+      switch (bpp) {
+        case 1: unpaeth_row<1>(r, prev, n); break;
+        case 2: unpaeth_row<2>(r, prev, n); break;
+        case 3: unpaeth_row<3>(r, prev, n); break;
+        case 4: unpaeth_row<4>(r, prev, n); break;
+        case 6: unpaeth_row<6>(r, prev, n); break;
+        default: unpaeth_row<8>(r, prev, n); break;
+      }
+      break;
+    default:
+      break;
+  }
+}
+
+struct DecompressorFree {
+  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+}  // namespace
+
+// lumitex's own reader for what textures are: non-interlaced images of 8 or
+// 16 bits a sample, in every colour type. The chunks are walked once, the
+// zlib stream inflated by libdeflate into the size the header gives, rows
+// unfiltered in place and spread to RGBA with tRNS applied, as libspng's
+// SPNG_FMT_RGBA8 / RGBA16 with SPNG_DECODE_TRNS gives them
+// (tests/test_png.cpp compares the two). On the paper scene's 5,000 PNG
+// textures about twice libspng's speed (`lumitex_bench png-decode`,
+// docs/BENCHMARKS.md).
+std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out) {
+  if (!is_png(bytes, size)) return "no PNG signature";
+  uint32_t w = 0, h = 0;
+  int depth = 0, type = -1, interlace = 0;
+  const uint8_t* plte = nullptr;
+  size_t plte_n = 0;
+  const uint8_t* trns = nullptr;
+  size_t trns_n = 0;
+  std::vector<uint8_t> idat;
+  bool idat_seen = false, idat_done = false, iend = false;
+  for (size_t at = 8; !iend;) {
+    if (size - at < 12) return idat_seen ? "the file ends before its IEND chunk" : "the file ends before its image data";
+    const uint32_t len = be32(bytes + at);
+    const uint8_t* tag = bytes + at + 4;
+    const std::string name(reinterpret_cast<const char*>(tag), 4);
+    if (len > 0x7FFFFFFFu || size - at - 12 < len) return "chunk " + name + " runs past the end of the file";
+    const uint8_t* data = tag + 4;
+    const bool critical = !(tag[0] & 0x20);
+    const bool known = name == "IHDR" || name == "PLTE" || name == "IDAT" || name == "IEND" || name == "tRNS";
+    if (critical && !known) return "unknown critical chunk " + name;
+    if (at == 8 && name != "IHDR") return "the first chunk is " + name + ", not IHDR";
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // the fuzzers reach past CRCs (CMakeLists.txt)
+    if (known && libdeflate_crc32(0, tag, size_t(len) + 4) != be32(data + len)) return "chunk " + name + " fails its CRC check";
+#endif
+    if (name == "IHDR") {
+      if (at != 8) return "a second IHDR chunk";
+      if (len != 13) return "an IHDR chunk of " + std::to_string(len) + " bytes (PNG has 13)";
+      w = be32(data);
+      h = be32(data + 4);
+      depth = data[8];
+      type = data[9];
+      interlace = data[12];
+      const bool valid = (type == 0 && (depth == 1 || depth == 2 || depth == 4 || depth == 8 || depth == 16)) ||
+                         (type == 3 && (depth == 1 || depth == 2 || depth == 4 || depth == 8)) ||
+                         ((type == 2 || type == 4 || type == 6) && (depth == 8 || depth == 16));
+      if (w == 0 || h == 0 || w > 0x7FFFFFFFu || h > 0x7FFFFFFFu) return "image size " + std::to_string(w) + " x " + std::to_string(h);
+      if (!valid) return "colour type " + std::to_string(type) + " at bit depth " + std::to_string(depth);
+      if (data[10] != 0 || data[11] != 0 || interlace > 1) return "an unknown compression, filter or interlace method";
+    } else if (name == "PLTE") {
+      if (idat_seen) return "a PLTE chunk after the image data";
+      if (len == 0 || len % 3 != 0 || len > 768) return "a PLTE chunk of " + std::to_string(len) + " bytes";
+      plte = data;
+      plte_n = len / 3;
+    } else if (name == "tRNS") {
+      if (idat_seen) return "a tRNS chunk after the image data";
+      trns = data;
+      trns_n = len;
+    } else if (name == "IDAT") {
+      if (idat_done) return "IDAT chunks that are not consecutive";
+      idat_seen = true;
+      idat.insert(idat.end(), data, data + len);
+    } else if (name == "IEND") {
+      iend = true;
+    }
+    if (idat_seen && name != "IDAT") idat_done = true;
+    at += size_t(len) + 12;
+  }
+  if (!idat_seen) return "no image data (IDAT)";
+  if (type == 3 && !plte) return "a palette image without a PLTE chunk";
+  if (interlace || depth < 8) return decode_png_spng(bytes, size, check, out);
+  const int file_channels = type == 0 ? 1 : type == 2 ? 3 : type == 3 ? 1 : type == 4 ? 2 : 4;
+  if (trns) {
+    const size_t want = type == 0 ? 2 : type == 2 ? 6 : 0;
+    if (type == 4 || type == 6) return "a tRNS chunk in an image with an alpha channel";
+    if (type == 3 ? trns_n > plte_n : trns_n != want) return "a tRNS chunk of " + std::to_string(trns_n) + " bytes";
+  }
+  int channels = type == 0 ? 1 : type == 4 ? 2 : type == 6 ? 4 : 3;
+  if (trns && channels < 4) channels = channels == 1 ? 2 : 4;
+  if (check) {
+    std::string refused = check(int(w), int(h), channels);
+    if (!refused.empty()) return refused;
+  }
+  const size_t sample = size_t(depth / 8), bpp = size_t(file_channels) * sample, row = size_t(w) * bpp;
+  const size_t raw_size = size_t(h) * (row + 1);
+  // Deflate expands at most 1032 to 1: a stream too short for the image is
+  // refused before anything that size is allocated.
+  const std::string dims = std::to_string(w) + " x " + std::to_string(h);
+  if (raw_size / 1032 > idat.size() + 64) return "the image data is too short for a " + dims + " image";
+  std::unique_ptr<uint8_t[]> raw(new uint8_t[raw_size + 8]);  // + 8: unpaeth_row reads past a row
+  std::memset(raw.get() + raw_size, 0, 8);
+  std::unique_ptr<libdeflate_decompressor, DecompressorFree> d(libdeflate_alloc_decompressor());
+  if (!d) return "out of memory for the PNG decoder";
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+  const libdeflate_result inflated = libdeflate_zlib_decompress(d.get(), idat.data(), idat.size(), raw.get(), raw_size, nullptr);
+#else  // the deflate stream without zlib's header and adler32
+  size_t used = 0;
+  const libdeflate_result inflated = idat.size() < 2 ? LIBDEFLATE_BAD_DATA
+      : libdeflate_deflate_decompress_ex(d.get(), idat.data() + 2, idat.size() - 2, raw.get(), raw_size, &used, nullptr);
+#endif
+  switch (inflated) {
+    case LIBDEFLATE_SUCCESS: break;
+    case LIBDEFLATE_SHORT_OUTPUT: return "the image data holds fewer bytes than a " + dims + " image needs";
+    case LIBDEFLATE_INSUFFICIENT_SPACE: return "the image data holds more bytes than a " + dims + " image needs";
+    default: return "the image data is not a valid zlib stream";
+  }
+  std::vector<uint8_t>().swap(idat);
+  out->width = int(w);
+  out->height = int(h);
+  out->channels = channels;
+  out->sixteen_bit = depth == 16;
+  const size_t n = size_t(w) * h;
+  if (out->sixteen_bit) out->rgba16.resize(4 * n);
+  else out->rgba8.resize(4 * n);
+  // tRNS's transparent colour (types 0 and 2), compared at the sample's depth.
+  uint16_t key[3] = {0, 0, 0};
+  if (trns && type == 0) key[0] = key[1] = key[2] = uint16_t(trns[0] << 8 | trns[1]);
+  if (trns && type == 2)
+    for (int c = 0; c < 3; ++c) key[c] = uint16_t(trns[2 * c] << 8 | trns[2 * c + 1]);
+  uint8_t pal[256][4];
+  for (int i = 0; i < 256; ++i) {
+    const bool in = size_t(i) < plte_n;
+    for (int c = 0; c < 3; ++c) pal[i][c] = in ? plte[3 * i + c] : 0;
+    pal[i][3] = size_t(i) < trns_n && type == 3 ? trns[i] : 255;
+  }
+  const std::vector<uint8_t> zeros(row + 8, 0);
+  const uint8_t* prev = zeros.data();
+  for (uint32_t y = 0; y < h; ++y) {
+    uint8_t* r = raw.get() + size_t(y) * (row + 1);
+    if (r[0] > 4) return "row " + std::to_string(y) + " has filter type " + std::to_string(r[0]) + " (PNG has 0 to 4)";
+    unfilter_row(r[0], r + 1, prev, row, bpp);
+    const uint8_t* s = r + 1;
+    prev = s;
+    if (!out->sixteen_bit) {
+      uint8_t* o = out->rgba8.data() + size_t(y) * w * 4;
+      switch (type) {
+        case 0:
+          for (uint32_t x = 0; x < w; ++x, o += 4) {
+            o[0] = o[1] = o[2] = s[x];
+            o[3] = trns && s[x] == key[0] ? 0 : 255;
+          }
+          break;
+        case 2:
+          for (uint32_t x = 0; x < w; ++x, o += 4, s += 3) {
+            o[0] = s[0];
+            o[1] = s[1];
+            o[2] = s[2];
+            o[3] = trns && s[0] == key[0] && s[1] == key[1] && s[2] == key[2] ? 0 : 255;
+          }
+          break;
+        case 3:
+          for (uint32_t x = 0; x < w; ++x, o += 4) {
+            if (size_t(s[x]) >= plte_n)
+              return "pixel " + std::to_string(x) + " of row " + std::to_string(y) + " names palette entry " + std::to_string(s[x]) +
+                     " of " + std::to_string(plte_n);
+            std::memcpy(o, pal[s[x]], 4);
+          }
+          break;
+        case 4:
+          for (uint32_t x = 0; x < w; ++x, o += 4, s += 2) {
+            o[0] = o[1] = o[2] = s[0];
+            o[3] = s[1];
+          }
+          break;
+        default:
+          std::memcpy(o, s, size_t(w) * 4);
+          break;
+      }
+    } else {
+      uint16_t* o = out->rgba16.data() + size_t(y) * w * 4;
+      auto at = [&](uint32_t x, int c) { return uint16_t(s[(size_t(x) * file_channels + c) * 2] << 8 | s[(size_t(x) * file_channels + c) * 2 + 1]); };
+      for (uint32_t x = 0; x < w; ++x, o += 4)
+        switch (type) {
+          case 0: o[0] = o[1] = o[2] = at(x, 0); o[3] = trns && o[0] == key[0] ? 0 : 65535; break;
+          case 2:
+            for (int c = 0; c < 3; ++c) o[c] = at(x, c);
+            o[3] = trns && o[0] == key[0] && o[1] == key[1] && o[2] == key[2] ? 0 : 65535;
+            break;
+          case 4: o[0] = o[1] = o[2] = at(x, 0); o[3] = at(x, 1); break;
+          default:
+            for (int c = 0; c < 4; ++c) o[c] = at(x, c);
+            break;
+        }
+    }
+  }
   return std::string();
 }
 

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "exporter/scratch.h"
+
 namespace lumitex {
 
 bool is_png(const uint8_t* bytes, size_t size);
@@ -18,8 +20,9 @@ struct PngPixels {
   int width = 0, height = 0;
   int channels = 0;          // the file's: 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA (tRNS counts as alpha)
   bool sixteen_bit = false;  // samples in rgba16, else in rgba8
-  std::vector<uint8_t> rgba8;
-  std::vector<uint16_t> rgba16;  // host order
+  // Every sample is written by the decoder: not zeroed first.
+  std::vector<uint8_t, UninitializedAllocator<uint8_t>> rgba8;
+  std::vector<uint16_t, UninitializedAllocator<uint16_t>> rgba16;  // host order
 };
 
 // Called with the image's size before its pixels are decoded; a message refuses it.

@@ -10,6 +10,7 @@
 
 #include "exporter/pipeline.h"
 #include "formats/gltf_reader.h"
+#include "formats/png_codec.h"
 #include "formats/vrml_reader.h"
 #include "tests/fuzz/fuzz_common.h"
 #include "tests/test_util.h"
@@ -69,6 +70,21 @@ TEST(FuzzRegressions, EveryKeptVrmlInputEndsCleanly) {
     else EXPECT_FALSE(f.status().message().empty()) << names[i];
   }
   EXPECT_GE(parsed, 2u);  // the seeds are lumitex's own files
+}
+
+TEST(FuzzRegressions, EveryKeptPngInputEndsCleanly) {
+  std::vector<std::string> names;
+  std::vector<std::vector<uint8_t>> inputs = kept({"tests/fuzz/regressions_png", "tests/fuzz/seeds_png"}, &names);
+  size_t decoded = 0;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    PngPixels px;
+    const std::string e = decode_png(inputs[i].data(), inputs[i].size(), nullptr, &px);
+    if (e.empty()) {
+      ++decoded;
+      EXPECT_EQ(px.sixteen_bit ? px.rgba16.size() : px.rgba8.size(), size_t(px.width) * px.height * 4) << names[i];
+    }
+  }
+  EXPECT_GE(decoded, 7u);  // the seeds: every colour type, 4 to 16 bits
 }
 
 TEST(FuzzRegressions, EveryKeptInputEndsCleanly) {

@@ -13,6 +13,8 @@
 //       the display mapping (tone map, sRGB, dither, gutters) over every chart,
 //       and prints texels per second (LUMITEX_BENCH_REPS: repetitions, default 3).
 //   lumitex_bench png LEVEL REPEATS ATLAS.png...
+//   lumitex_bench png-decode REPEATS IMAGE.png...
+//       lumitex's PNG reader against libspng on the same files, one thread
 //       encodes atlases with lumitex's PNG writer at a libdeflate level and, in
 //       the same run, their unfiltered rows with zlib level 6; time and bytes.
 #include <atomic>
@@ -28,6 +30,7 @@
 
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
+#include <spng.h>
 #include <zlib.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -35,6 +38,8 @@
 #include "exporter/pipeline.h"
 #include "formats/gltf_reader.h"
 #include "formats/image_io.h"
+#include "formats/png_codec.h"
+#include "cli/malloc_policy.h"
 
 using namespace lumitex;
 
@@ -379,7 +384,55 @@ static int png(int level, int repeats, int argc, char** argv) {
   return 0;
 }
 
+// PNG decoding, one thread, best of REPEATS: lumitex's reader (decode_png)
+// against libspng's RGBA8 / RGBA16 decode of the same files, held in memory,
+// each into pixels of its own as the export decodes them, under the export's
+// malloc policy (freed memory reused).
+static int png_decode(int repeats, int argc, char** argv) {
+  keep_freed_memory_for_reuse();
+  std::vector<std::vector<uint8_t>> files;
+  for (int i = 0; i < argc; ++i) {
+    std::ifstream f(argv[i], std::ios::binary);
+    files.emplace_back((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  }
+  double ours_s = 1e30, spng_s = 1e30;
+  size_t pixels = 0, bytes = 0;
+  for (int r = 0; r < repeats; ++r) {
+    pixels = bytes = 0;
+    double t0 = now_s();
+    for (const auto& f : files) {
+      PngPixels px;
+      const std::string e = decode_png(f.data(), f.size(), nullptr, &px);
+      if (!e.empty()) { std::fprintf(stderr, "%s\n", e.c_str()); return 1; }
+      pixels += size_t(px.width) * px.height;
+      bytes += f.size();
+    }
+    ours_s = std::min(ours_s, now_s() - t0);
+    t0 = now_s();
+    for (const auto& f : files) {
+      std::vector<uint8_t> out;
+      spng_ctx* ctx = spng_ctx_new(0);
+      spng_ihdr ihdr;
+      int e = spng_set_png_buffer(ctx, f.data(), f.size());
+      if (!e) e = spng_get_ihdr(ctx, &ihdr);
+      const int fmt = !e && ihdr.bit_depth == 16 ? SPNG_FMT_RGBA16 : SPNG_FMT_RGBA8;
+      size_t n = 0;
+      if (!e) e = spng_decoded_image_size(ctx, fmt, &n);
+      out.resize(n);
+      if (!e) e = spng_decode_image(ctx, out.data(), n, fmt, SPNG_DECODE_TRNS);
+      spng_ctx_free(ctx);
+      if (e) { std::fprintf(stderr, "%s\n", spng_strerror(e)); return 1; }
+    }
+    spng_s = std::min(spng_s, now_s() - t0);
+  }
+  std::printf("{\"images\": %zu, \"file_bytes\": %zu, \"pixels\": %zu, \"lumitex_s\": %.4f, \"lumitex_mpx_per_s\": %.1f, "
+              "\"libspng_s\": %.4f, \"libspng_mpx_per_s\": %.1f, \"speed_ratio\": %.3f}\n",
+              files.size(), bytes, pixels, ours_s, pixels / ours_s / 1e6, spng_s, pixels / spng_s / 1e6, spng_s / ours_s);
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc >= 4 && std::strcmp(argv[1], "png-decode") == 0) return png_decode(std::atoi(argv[2]), argc - 3, argv + 3);
   if (argc >= 5 && std::strcmp(argv[1], "png") == 0) return png(std::atoi(argv[2]), std::atoi(argv[3]), argc - 4, argv + 4);
   if (argc >= 5 && std::strcmp(argv[1], "generate-paper") == 0)
     return generate_paper(std::atoi(argv[2]), std::atoi(argv[3]), argv[4]);
@@ -390,6 +443,7 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "usage: lumitex_bench generate BOXES SUBDIV TEXTURED OUT_DIR\n"
                        "       lumitex_bench generate-paper BOXES TEXTURES OUT_DIR\n"
                        "       lumitex_bench kernel SCENE.gltf TEXELS_PER_METRE [THREADS]\n"
-                       "       lumitex_bench png LEVEL REPEATS ATLAS.png...\n");
+                       "       lumitex_bench png LEVEL REPEATS ATLAS.png...\n"
+                       "       lumitex_bench png-decode REPEATS IMAGE.png...\n");
   return 2;
 }
