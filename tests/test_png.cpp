@@ -97,24 +97,34 @@ void chunk(std::vector<uint8_t>& o, const char* type, const std::vector<uint8_t>
   put32(o, uint32_t(crc32(0, td.data(), uInt(td.size()))));
 }
 
-// A 4 x 2 palette PNG with a tRNS chunk, assembled by hand (zlib for IDAT).
-std::vector<uint8_t> palette_png() {
-  std::vector<uint8_t> o = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  std::vector<uint8_t> ihdr;
-  put32(ihdr, 4);
-  put32(ihdr, 2);
-  ihdr.insert(ihdr.end(), {8, 3, 0, 0, 0});
+// A PNG file assembled by hand: IHDR, then `chunks` (name, data) in order,
+// then `raw` (the filtered rows) compressed by zlib at `level` into `idats`
+// IDAT chunks, then IEND.
+std::vector<uint8_t> png_file(uint32_t w, uint32_t h, int depth, int type, bool interlace,
+                              const std::vector<std::pair<const char*, std::vector<uint8_t>>>& chunks,
+                              const std::vector<uint8_t>& raw, int level = 6, size_t idats = 1) {
+  std::vector<uint8_t> o = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'}, ihdr;
+  put32(ihdr, w);
+  put32(ihdr, h);
+  ihdr.insert(ihdr.end(), {uint8_t(depth), uint8_t(type), 0, 0, uint8_t(interlace)});
   chunk(o, "IHDR", ihdr);
-  chunk(o, "PLTE", {255, 0, 0, 0, 255, 0, 0, 0, 255, 10, 20, 30});
-  chunk(o, "tRNS", {255, 128, 0});  // entry 3 has none: opaque
-  std::vector<uint8_t> raw = {0, 0, 1, 2, 3, 0, 3, 2, 1, 0};
+  for (const auto& c : chunks) chunk(o, c.first, c.second);
   uLongf n = compressBound(uLong(raw.size()));
   std::vector<uint8_t> z(n);
-  compress2(z.data(), &n, raw.data(), uLong(raw.size()), 9);
+  compress2(z.data(), &n, raw.data(), uLong(raw.size()), level);
   z.resize(n);
-  chunk(o, "IDAT", z);
+  for (size_t i = 0; i < idats; ++i)
+    chunk(o, "IDAT", std::vector<uint8_t>(z.begin() + z.size() * i / idats, z.begin() + z.size() * (i + 1) / idats));
   chunk(o, "IEND", {});
   return o;
+}
+
+// A 4 x 2 palette PNG with a tRNS chunk, assembled by hand (zlib for IDAT).
+std::vector<uint8_t> palette_png() {
+  return png_file(4, 2, 8, 3, false,
+                  {{"PLTE", {255, 0, 0, 0, 255, 0, 0, 0, 255, 10, 20, 30}},
+                   {"tRNS", {255, 128, 0}}},  // entry 3 has none: opaque
+                  {0, 0, 1, 2, 3, 0, 3, 2, 1, 0}, 9);
 }
 
 }  // namespace
@@ -190,33 +200,19 @@ std::vector<uint8_t> random_png(int w, int h, int type, int depth, bool trns, bo
     const int x0[7] = {0, 4, 0, 2, 0, 1, 0}, y0[7] = {0, 0, 4, 0, 2, 0, 1}, dx[7] = {8, 8, 4, 4, 2, 2, 1}, dy[7] = {8, 8, 8, 4, 4, 2, 2};
     for (int p = 0; p < 7; ++p) rows((w - x0[p] + dx[p] - 1) / dx[p], (h - y0[p] + dy[p] - 1) / dy[p]);
   }
-  std::vector<uint8_t> o = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  std::vector<uint8_t> ihdr;
-  put32(ihdr, uint32_t(w));
-  put32(ihdr, uint32_t(h));
-  ihdr.insert(ihdr.end(), {uint8_t(depth), uint8_t(type), 0, 0, uint8_t(interlace)});
-  chunk(o, "IHDR", ihdr);
-  chunk(o, "tEXt", {'a', 0, 'b'});  // ancillary: skipped
+  std::vector<std::pair<const char*, std::vector<uint8_t>>> chunks = {{"tEXt", {'a', 0, 'b'}}};  // ancillary: skipped
   if (type == 3) {
     std::vector<uint8_t> plte(3 << depth);
     for (uint8_t& b : plte) b = uint8_t(rng());
-    chunk(o, "PLTE", plte);
+    chunks.push_back({"PLTE", plte});
   }
   if (trns) {
     std::vector<uint8_t> t;
     if (type == 3) for (int i = 0; i < (1 << depth) / 2 + 1; ++i) t.push_back(uint8_t(rng()));
     else for (int c = 0; c < (type == 2 ? 3 : 1); ++c) { t.push_back(uint8_t(key[c] >> 8)); t.push_back(uint8_t(key[c])); }
-    chunk(o, "tRNS", t);
+    chunks.push_back({"tRNS", t});
   }
-  uLongf n = compressBound(uLong(raw.size()));
-  std::vector<uint8_t> z(n);
-  compress2(z.data(), &n, raw.data(), uLong(raw.size()), 6);
-  z.resize(n);
-  const size_t half = z.size() / 2;  // two IDAT chunks
-  chunk(o, "IDAT", std::vector<uint8_t>(z.begin(), z.begin() + half));
-  chunk(o, "IDAT", std::vector<uint8_t>(z.begin() + half, z.end()));
-  chunk(o, "IEND", {});
-  return o;
+  return png_file(uint32_t(w), uint32_t(h), depth, type, interlace, chunks, raw, 6, 2);
 }
 
 // libspng's RGBA8 / RGBA16 with tRNS applied: what lumitex read PNGs with
@@ -299,19 +295,9 @@ TEST(Png, BrokenFilesAreClearErrors) {
   EXPECT_NE(decode_png(crc.data(), crc.size(), nullptr, &px).find("chunk IHDR fails its CRC check"), std::string::npos);
 
   auto assemble = [](uint32_t w, uint32_t h, int type, const std::vector<uint8_t>& raw, const std::vector<uint8_t>& plte) {
-    std::vector<uint8_t> o = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'}, ihdr;
-    put32(ihdr, w);
-    put32(ihdr, h);
-    ihdr.insert(ihdr.end(), {8, uint8_t(type), 0, 0, 0});
-    chunk(o, "IHDR", ihdr);
-    if (!plte.empty()) chunk(o, "PLTE", plte);
-    uLongf n = compressBound(uLong(raw.size()));
-    std::vector<uint8_t> z(n);
-    compress2(z.data(), &n, raw.data(), uLong(raw.size()), 6);
-    z.resize(n);
-    chunk(o, "IDAT", z);
-    chunk(o, "IEND", {});
-    return o;
+    std::vector<std::pair<const char*, std::vector<uint8_t>>> chunks;
+    if (!plte.empty()) chunks.push_back({"PLTE", plte});
+    return png_file(w, h, 8, type, false, chunks, raw);
   };
   std::vector<uint8_t> f = assemble(2, 2, 0, {0, 1, 2, 7, 3, 4}, {});
   EXPECT_NE(decode_png(f.data(), f.size(), nullptr, &px).find("row 1 has filter type 7"), std::string::npos);

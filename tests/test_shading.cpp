@@ -129,6 +129,19 @@ TEST(Texture, BilinearAndWrapModes) {
   EXPECT_NEAR(sample_texture(t, {0.3f, 0.5f}, 10).r, 0.5f, 1e-6);
 }
 
+// A texture of w x h texels whose every sample differs, with its mip chain.
+static Texture test_texture(int w, int h) {
+  Texture t;
+  TextureLevel lv;
+  lv.width = w;
+  lv.height = h;
+  for (int i = 0; i < lv.width * lv.height; ++i)
+    lv.texels.push_back(glm::vec4(std::sin(i * 0.37f), std::cos(i * 0.11f), float(i % 7) * 0.3f, 1.0f / float(i + 1)));
+  t.levels.push_back(lv);
+  build_mips(t);
+  return t;
+}
+
 // The pair of taps along an axis is each tap's own wrap, for every index a
 // lookup can give (the copies next to the texture take no division).
 TEST(Texture, WrapPairIsEachTapsWrap) {
@@ -146,14 +159,7 @@ TEST(Texture, WrapPairIsEachTapsWrap) {
 // of each row by tx, of the rows by ty, of the two levels by the lod's
 // fraction, in that order, bit for bit.
 TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
-  Texture t;
-  TextureLevel lv;
-  lv.width = 13;
-  lv.height = 7;
-  for (int i = 0; i < lv.width * lv.height; ++i)
-    lv.texels.push_back(glm::vec4(std::sin(i * 0.37f), std::cos(i * 0.11f), float(i % 7) * 0.3f, 1.0f / float(i + 1)));
-  t.levels.push_back(lv);
-  build_mips(t);
+  const Texture t = test_texture(13, 7);
   auto level = [](const TextureLevel& l, glm::vec2 uv) {  // Repeat, uv in [0, 2)
     const float x = uv.x * float(l.width) - 0.5f, y = uv.y * float(l.height) - 0.5f;
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
@@ -183,14 +189,7 @@ TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
 // `from` as the bake steps it samples the same floats with no wrap as with it,
 // for each wrap mode, one level or two; a span that crosses an edge is not inside.
 TEST(Texture, TapsInsideEveryLevelNeedNoWrap) {
-  Texture t;
-  TextureLevel lv;
-  lv.width = 37;
-  lv.height = 20;
-  for (int i = 0; i < lv.width * lv.height; ++i)
-    lv.texels.push_back(glm::vec4(std::sin(i * 0.37f), std::cos(i * 0.11f), float(i % 7), 1.0f));
-  t.levels.push_back(lv);
-  build_mips(t);
+  Texture t = test_texture(37, 20);
   int spans_inside = 0;
   for (Wrap w : {Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat})
     for (float lod : {0.0f, 0.4f, 1.7f}) {
