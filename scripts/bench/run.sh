@@ -6,13 +6,13 @@
 # Prints a Markdown report; the figures in docs/BENCHMARKS.md come from it.
 #   scripts/bench/run.sh [WORK_DIR] [SECTIONS]
 #     WORK_DIR default /tmp/lumitex-bench; SECTIONS a list of kernel, export, png,
-#     encoder (default all). Run it on an otherwise idle machine.
+#     encoder, decoder (default all). Run it on an otherwise idle machine.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
 scripts/setup.sh >/dev/null 2>&1 || scripts/setup.sh
 work=${1:-/tmp/lumitex-bench}
-sections=${2:-kernel export png encoder}
+sections=${2:-kernel export png encoder decoder}
 want() { case " $sections " in *" $1 "*) return 0;; esac; return 1; }
 mkdir -p "$work"
 B=build/lumitex_bench
@@ -122,4 +122,18 @@ print(f"| {r['level']} | {r['png_mpx_per_s']:.1f} | {r['png_bytes']:,} | {r['zli
       f"{r['speed_ratio']:.2f} | {r['bytes_ratio']:.3f} |")
 PY
 done
+fi
+
+if want decoder; then
+echo
+echo "## PNG reader against libspng: the paper scene's PNG textures (1 thread, best of 2)"
+echo
+[ -f "$work/paper2M/scene.gltf" ] || $B generate-paper 2604 10000 "$work/paper2M" >/dev/null
+r=$($B png-decode 2 "$work"/paper2M/*.png)
+python3 - "$r" <<'PY'
+import json, sys
+r = json.loads(sys.argv[1])
+print(f"{r['images']:,} images, {r['pixels'] / 1e6:.1f} M pixels: lumitex {r['lumitex_s']:.2f} s ({r['lumitex_mpx_per_s']:.1f} Mpx/s), "
+      f"libspng {r['libspng_s']:.2f} s ({r['libspng_mpx_per_s']:.1f} Mpx/s), {r['speed_ratio']:.2f}x")
+PY
 fi
