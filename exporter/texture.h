@@ -44,7 +44,7 @@ private:
   static Level level(const TextureLevel& lv, Wrap ws, Wrap wt) { return {lv.texels.data(), lv.width, lv.height, ws, wt}; }
   // Four floats in one vector register (SSE on x86-64, NEON on ARM): each
   // lane does what glm's vec4 operators do to one component, so the floats
-  // are glm's, in a quarter of the instructions (GCC leaves glm's scalar).
+  // are glm's, in a vector instruction where glm's code has four scalar ones.
   typedef float Lanes __attribute__((vector_size(16)));
   template <bool kInside>
   glm::vec4 sample(glm::vec2 uv) const {
