@@ -285,7 +285,9 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
     if (size - at < 12) return idat_seen ? "the file ends before its IEND chunk" : "the file ends before its image data";
     const uint32_t len = be32(bytes + at);
     const uint8_t* tag = bytes + at + 4;
-    const std::string name(reinterpret_cast<const char*>(tag), 4);
+    std::string name(reinterpret_cast<const char*>(tag), 4);
+    for (char& c : name)  // chunk types are letters; a corrupt file's are shown readable
+      if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'))) c = '?';
     if (len > 0x7FFFFFFFu || size - at - 12 < len) return "chunk " + name + " runs past the end of the file";
     const uint8_t* data = tag + 4;
     const bool critical = !(tag[0] & 0x20);

@@ -289,6 +289,10 @@ TEST(Png, BrokenFilesAreClearErrors) {
     if (i >= 37 && i < 48) EXPECT_EQ(e, "") << i;
     if (i >= 37 && i < 48) EXPECT_EQ(px.rgba8, whole.rgba8) << i;
   }
+  std::vector<uint8_t> odd = good;
+  odd[37] = 0x01;  // the tEXt chunk's type, now not a letter
+  PngPixels unread;
+  EXPECT_NE(decode_png(odd.data(), odd.size(), nullptr, &unread).find("unknown critical chunk ?EXt"), std::string::npos);
   std::vector<uint8_t> crc = good;
   crc[8 + 8 + 2] ^= 1;  // IHDR's height
   PngPixels px;
