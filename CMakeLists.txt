@@ -148,7 +148,7 @@ add_custom_target(blender_addon ALL DEPENDS ${CMAKE_BINARY_DIR}/lumitex_blender_
 
 if(LUMITEX_BENCH)
   add_executable(lumitex_bench scripts/bench/bench_bake.cpp)
-  target_link_libraries(lumitex_bench PRIVATE lumitex_cli lumitex_formats ZLIB::ZLIB PkgConfig::SPNG)
+  target_link_libraries(lumitex_bench PRIVATE lumitex_cli lumitex_formats ZLIB::ZLIB)
 endif()
 
 if(LUMITEX_TESTS)

@@ -22,10 +22,7 @@ TextureSampler::TextureSampler(const Texture& t, float lod) {
 }
 
 glm::vec4 sample_level(const TextureLevel& lv, Wrap ws, Wrap wt, glm::vec2 uv) {
-  const TextureSampler::Lanes v = TextureSampler::bilinear<false>(TextureSampler::level(lv, ws, wt), uv);
-  glm::vec4 out;
-  std::memcpy(&out, &v, sizeof out);
-  return out;
+  return TextureSampler::vec4_of(TextureSampler::bilinear<false>(TextureSampler::level(lv, ws, wt), uv));
 }
 
 glm::vec4 sample_texture(const Texture& t, glm::vec2 uv, float lod) { return TextureSampler(t, lod)(uv); }

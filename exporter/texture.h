@@ -46,6 +46,11 @@ private:
   // lane does what glm's vec4 operators do to one component, so the floats
   // are glm's, in a vector instruction where glm's code has four scalar ones.
   typedef float Lanes __attribute__((vector_size(16)));
+  static glm::vec4 vec4_of(Lanes v) {
+    glm::vec4 out;
+    std::memcpy(&out, &v, sizeof out);
+    return out;
+  }
   template <bool kInside>
   glm::vec4 sample(glm::vec2 uv) const {
     Lanes v = bilinear<kInside>(a_, uv);
@@ -53,9 +58,7 @@ private:
       const Lanes b = bilinear<kInside>(b_, uv);
       v = v + (b - v) * f_;
     }
-    glm::vec4 out;
-    std::memcpy(&out, &v, sizeof out);
-    return out;
+    return vec4_of(v);
   }
   // kInside: the caller knows the taps lie inside the level (inside() below),
   // so no coordinate is brought near the texture and no tap wrapped.
@@ -85,7 +88,15 @@ namespace texture_detail {
 inline int wrap_index(int i, int n, Wrap w) {
   switch (w) {
     case Wrap::ClampToEdge: return i < 0 ? 0 : (i >= n ? n - 1 : i);
-    case Wrap::Repeat: { int m = i % n; return m < 0 ? m + n : m; }
+    case Wrap::Repeat: {
+      // The texture and the copies next to it without a division (uv in
+      // [1, 2), as a texture repeated twice across a face has it, or [-1, 0)).
+      if (unsigned(i) < unsigned(n)) return i;
+      if (unsigned(i - n) < unsigned(n)) return i - n;
+      if (unsigned(i + n) < unsigned(n)) return i + n;
+      const int m = i % n;
+      return m < 0 ? m + n : m;
+    }
     case Wrap::MirroredRepeat: {
       int p = 2 * n, m = i % p;
       if (m < 0) m += p;
@@ -104,11 +115,7 @@ inline int ifloor(float x) {
 // Indices of the two taps i and i+1 along one axis.
 inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
   if (w == Wrap::Repeat) {
-    // The copy next to the texture without a division (uv in [1, 2), as a
-    // texture repeated twice across a face has it, or in [-1, 0)).
-    int m = unsigned(i) < unsigned(n) ? i
-          : unsigned(i - n) < unsigned(n) ? i - n
-          : unsigned(i + n) < unsigned(n) ? i + n : wrap_index(i, n, w);
+    const int m = wrap_index(i, n, w);
     *a = m;
     *b = m + 1 == n ? 0 : m + 1;
   } else if (w == Wrap::ClampToEdge) {

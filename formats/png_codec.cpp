@@ -141,8 +141,6 @@ bool png_size(const uint8_t* bytes, size_t size, int* width, int* height) {
   return true;
 }
 
-// libspng, for what lumitex's own reader leaves to it: interlaced images and
-// samples of 1, 2 or 4 bits.
 std::string decode_png_spng(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out) {
   std::unique_ptr<spng_ctx, SpngFree> ctx(spng_ctx_new(0));
   if (!ctx) return "out of memory for the PNG decoder";
@@ -311,6 +309,7 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
       if (w == 0 || h == 0 || w > 0x7FFFFFFFu || h > 0x7FFFFFFFu) return "image size " + std::to_string(w) + " x " + std::to_string(h);
       if (!valid) return "colour type " + std::to_string(type) + " at bit depth " + std::to_string(depth);
       if (data[10] != 0 || data[11] != 0 || interlace > 1) return "an unknown compression, filter or interlace method";
+      if (interlace || depth < 8) return decode_png_spng(bytes, size, check, out);
     } else if (name == "PLTE") {
       if (idat_seen) return "a PLTE chunk after the image data";
       if (len == 0 || len % 3 != 0 || len > 768) return "a PLTE chunk of " + std::to_string(len) + " bytes";
@@ -332,7 +331,6 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
   }
   if (!idat_seen) return "no image data (IDAT)";
   if (type == 3 && !plte) return "a palette image without a PLTE chunk";
-  if (interlace || depth < 8) return decode_png_spng(bytes, size, check, out);
   const int file_channels = type == 0 ? 1 : type == 2 ? 3 : type == 3 ? 1 : type == 4 ? 2 : 4;
   if (trns) {
     const size_t want = type == 0 ? 2 : type == 2 ? 6 : 0;

@@ -32,4 +32,9 @@ using PngSizeCheck = std::function<std::string(int width, int height, int channe
 // none). Returns an empty string or the error message.
 std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out);
 
+// The same through libspng (SPNG_FMT_RGBA8 / RGBA16, SPNG_DECODE_TRNS): what
+// decode_png hands interlaced images and 1-4 bit samples to, and what tests
+// and `lumitex_bench png-decode` compare it with.
+std::string decode_png_spng(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out);
+
 }  // namespace lumitex

@@ -1,5 +1,5 @@
-// PNG and JPEG without OpenImageIO: lumitex's libdeflate writer and libspng
-// reader give back exactly the pixels written, for every channel count and
+// PNG and JPEG without OpenImageIO: lumitex's libdeflate writer and its reader
+// give back exactly the pixels written, for every channel count and
 // level, and agree with OpenImageIO (libpng) on files lumitex did not write:
 // 16-bit, palette with transparency, grey; libjpeg-turbo gives OpenImageIO's
 // JPEG samples, and at 1/2-1/8 of the size nearly its mip levels. And the point
@@ -8,7 +8,6 @@
 #include <gtest/gtest.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
-#include <spng.h>
 #include <zlib.h>
 
 #include <cmath>
@@ -148,7 +147,7 @@ TEST(Png, EveryChannelCountLevelAndFilterDecodesToThePixelsWritten) {
         EXPECT_EQ(ow, w);
         EXPECT_EQ(oh, h);
         EXPECT_EQ(onc, nc);
-        // libspng, lumitex's reader, spreads grey to RGB and fills alpha.
+        // lumitex's reader spreads grey to RGB and fills alpha.
         PngPixels sp;
         ASSERT_EQ(decode_png(png.value().data(), png.value().size(), nullptr, &sp), "");
         EXPECT_EQ(sp.channels, nc);
@@ -215,22 +214,6 @@ std::vector<uint8_t> random_png(int w, int h, int type, int depth, bool trns, bo
   return png_file(uint32_t(w), uint32_t(h), depth, type, interlace, chunks, raw, 6, 2);
 }
 
-// libspng's RGBA8 / RGBA16 with tRNS applied: what lumitex read PNGs with
-// before its own reader, and still reads interlaced and 1-4 bit ones with.
-std::string spng_decode(const std::vector<uint8_t>& png, bool sixteen, std::vector<uint8_t>* out) {
-  spng_ctx* ctx = spng_ctx_new(0);
-  int e = spng_set_png_buffer(ctx, png.data(), png.size());
-  const int fmt = sixteen ? SPNG_FMT_RGBA16 : SPNG_FMT_RGBA8;
-  size_t n = 0;
-  if (!e) e = spng_decoded_image_size(ctx, fmt, &n);
-  if (!e) {
-    out->resize(n);
-    e = spng_decode_image(ctx, out->data(), n, fmt, SPNG_DECODE_TRNS);
-  }
-  spng_ctx_free(ctx);
-  return e ? spng_strerror(e) : "";
-}
-
 }  // namespace
 
 // lumitex's reader against libspng on every colour type and bit depth, with
@@ -253,14 +236,16 @@ TEST(Png, EveryColourTypeAndDepthDecodesAsLibspngDecodesIt) {
             ASSERT_EQ(px.height, h);
             EXPECT_EQ(px.channels, (type == 0 ? 1 : type == 4 ? 2 : type == 6 ? 4 : 3) + (trns ? 1 : 0));
             ASSERT_EQ(px.sixteen_bit, depth == 16);
-            std::vector<uint8_t> want;
-            ASSERT_EQ(spng_decode(png, depth == 16, &want), "");
+            // libspng, what lumitex read every PNG with before its own reader.
+            PngPixels want;
+            ASSERT_EQ(decode_png_spng(png.data(), png.size(), nullptr, &want), "");
+            ASSERT_EQ(want.channels, px.channels);
             if (depth == 16) {
-              ASSERT_EQ(want.size(), px.rgba16.size() * 2);
-              ASSERT_EQ(std::memcmp(want.data(), px.rgba16.data(), want.size()), 0);
+              ASSERT_EQ(want.rgba16.size(), px.rgba16.size());
+              ASSERT_EQ(std::memcmp(want.rgba16.data(), px.rgba16.data(), 2 * want.rgba16.size()), 0);
             } else {
-              ASSERT_EQ(want.size(), px.rgba8.size());
-              ASSERT_EQ(std::memcmp(want.data(), px.rgba8.data(), want.size()), 0);
+              ASSERT_EQ(want.rgba8.size(), px.rgba8.size());
+              ASSERT_EQ(std::memcmp(want.rgba8.data(), px.rgba8.data(), want.rgba8.size()), 0);
             }
             ++compared;
           }

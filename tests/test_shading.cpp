@@ -142,6 +142,13 @@ static Texture test_texture(int w, int h) {
   return t;
 }
 
+// Texel i of n under a wrap mode, as glTF (OpenGL's sampler) defines it: the
+// reference for the sampler's own wrapping, which skips divisions.
+static int wrapped(int i, int n, Wrap w) {
+  const int r = ((i % n) + n) % n, p = ((i % (2 * n)) + 2 * n) % (2 * n);
+  return w == Wrap::Repeat ? r : w == Wrap::ClampToEdge ? std::clamp(i, 0, n - 1) : (p < n ? p : 2 * n - 1 - p);
+}
+
 // The pair of taps along an axis is each tap's own wrap, for every index a
 // lookup can give (the copies next to the texture take no division).
 TEST(Texture, WrapPairIsEachTapsWrap) {
@@ -150,8 +157,9 @@ TEST(Texture, WrapPairIsEachTapsWrap) {
       for (int i = -4 * n - 3; i <= 4 * n + 3; ++i) {
         int a = -1, b = -1;
         texture_detail::wrap_pair(i, n, w, &a, &b);
-        ASSERT_EQ(a, texture_detail::wrap_index(i, n, w)) << int(w) << " n " << n << " i " << i;
-        ASSERT_EQ(b, texture_detail::wrap_index(i + 1, n, w)) << int(w) << " n " << n << " i " << i;
+        ASSERT_EQ(texture_detail::wrap_index(i, n, w), wrapped(i, n, w)) << int(w) << " n " << n << " i " << i;
+        ASSERT_EQ(a, wrapped(i, n, w)) << int(w) << " n " << n << " i " << i;
+        ASSERT_EQ(b, wrapped(i + 1, n, w)) << int(w) << " n " << n << " i " << i;
       }
 }
 
@@ -165,8 +173,7 @@ TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
     const float tx = x - float(x0), ty = y - float(y0);
     auto at = [&](int i, int j) {
-      return l.texels[size_t(texture_detail::wrap_index(j, l.height, Wrap::Repeat)) * l.width +
-                      size_t(texture_detail::wrap_index(i, l.width, Wrap::Repeat))];
+      return l.texels[size_t(wrapped(j, l.height, Wrap::Repeat)) * l.width + size_t(wrapped(i, l.width, Wrap::Repeat))];
     };
     const glm::vec4 top = at(x0, y0) + (at(x0 + 1, y0) - at(x0, y0)) * tx;
     const glm::vec4 bottom = at(x0, y0 + 1) + (at(x0 + 1, y0 + 1) - at(x0, y0 + 1)) * tx;

@@ -30,7 +30,6 @@
 
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
-#include <spng.h>
 #include <zlib.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -385,8 +384,8 @@ static int png(int level, int repeats, int argc, char** argv) {
 }
 
 // PNG decoding, one thread, best of REPEATS: lumitex's reader (decode_png)
-// against libspng's RGBA8 / RGBA16 decode of the same files, held in memory,
-// each into pixels of its own as the export decodes them, under the export's
+// against libspng's (decode_png_spng) on the same files, held in memory, each
+// into pixels of its own as the export decodes them, under the export's
 // malloc policy (freed memory reused).
 static int png_decode(int repeats, int argc, char** argv) {
   keep_freed_memory_for_reuse();
@@ -410,18 +409,9 @@ static int png_decode(int repeats, int argc, char** argv) {
     ours_s = std::min(ours_s, now_s() - t0);
     t0 = now_s();
     for (const auto& f : files) {
-      std::vector<uint8_t> out;
-      spng_ctx* ctx = spng_ctx_new(0);
-      spng_ihdr ihdr;
-      int e = spng_set_png_buffer(ctx, f.data(), f.size());
-      if (!e) e = spng_get_ihdr(ctx, &ihdr);
-      const int fmt = !e && ihdr.bit_depth == 16 ? SPNG_FMT_RGBA16 : SPNG_FMT_RGBA8;
-      size_t n = 0;
-      if (!e) e = spng_decoded_image_size(ctx, fmt, &n);
-      out.resize(n);
-      if (!e) e = spng_decode_image(ctx, out.data(), n, fmt, SPNG_DECODE_TRNS);
-      spng_ctx_free(ctx);
-      if (e) { std::fprintf(stderr, "%s\n", spng_strerror(e)); return 1; }
+      PngPixels px;
+      const std::string e = decode_png_spng(f.data(), f.size(), nullptr, &px);
+      if (!e.empty()) { std::fprintf(stderr, "%s\n", e.c_str()); return 1; }
     }
     spng_s = std::min(spng_s, now_s() - t0);
   }
