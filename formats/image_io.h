@@ -47,6 +47,14 @@ struct PngOptions {
 // libdeflate's slower levels little to find (levels 1 to 4 save 2-8 % of
 // the bytes for 50-60 % more time), unfiltered dither a lot (1 to 7: 47 %).
 int png_paeth_level(int level);
+// What kChoose decides for an image at a level (1..12), as encode_png does:
+// the filter, and how many of the image's rows it compressed each way to
+// decide (16-row bands, or the whole image up to 256 rows).
+struct PngFilterChoice {
+  PngFilter filter = PngFilter::kNone;
+  int sample_rows = 0;
+};
+StatusOr<PngFilterChoice> choose_png_filter(int width, int height, int channels, const uint8_t* pixels, int level);
 
 // Atlas image formats: PNG (lossless), JPEG and WebP (lossy, `quality` 1..100).
 enum class ImageFormat { Png, Jpeg, Webp };

@@ -92,8 +92,10 @@ void filter_row(PngFilter f, const uint8_t* px, int y, size_t row, int bpp, uint
   }
 }
 
-// The rows [y0, y1) of each band, filtered, one after the other.
-std::vector<uint8_t> filter_rows(PngFilter f, const uint8_t* px, const std::vector<std::pair<int, int>>& bands,
+// The rows [y0, y1) of each band, filtered, one after the other. Not inlined:
+// inlined into encode_png, GCC 12 left filter_row's Paeth loop scalar (the
+// paper scene's PNG encoding took 6.7 CPU-s instead of 5.8).
+[[gnu::noinline]] std::vector<uint8_t> filter_rows(PngFilter f, const uint8_t* px, const std::vector<std::pair<int, int>>& bands,
                                  size_t row, int bpp) {
   size_t n = 0;
   for (auto [y0, y1] : bands) n += size_t(y1 - y0);
@@ -448,6 +450,58 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
   return std::string();
 }
 
+namespace {
+
+// kChoose's decision, with cn and cp the compressors of unfiltered and Paeth
+// rows. When the sample is the whole image, *z is the chosen stream.
+StatusOr<PngFilterChoice> choose_filter(libdeflate_compressor* cn, libdeflate_compressor* cp, int w, int h,
+                                        int channels, const uint8_t* px, std::vector<uint8_t>* z) {
+  const size_t row = size_t(w) * channels;
+  const std::vector<std::pair<int, int>> bands = sample_bands(h);
+  PngFilterChoice choice;
+  if (bands.size() == 1) {  // the sample is the image: keep the smaller
+    std::vector<uint8_t> zn = compress(cn, filter_rows(PngFilter::kNone, px, bands, row, channels));
+    std::vector<uint8_t> zp = compress(cp, filter_rows(PngFilter::kPaeth, px, bands, row, channels));
+    if (zn.empty() || zp.empty()) return Status::error("PNG encode: compression failed");
+    choice.filter = zp.size() < zn.size() ? PngFilter::kPaeth : PngFilter::kNone;
+    choice.sample_rows = h;
+    *z = std::move(choice.filter == PngFilter::kPaeth ? zp : zn);
+    return choice;
+  }
+  // Every other band first, and the rest only if that leaves it in doubt:
+  // Paeth within 12 % better or 25 % worse. A band's first rows have no
+  // rows above them in deflate's window, which costs unfiltered rows more
+  // than Paeth ones: the sample put Paeth at 0.85-1.06 of its whole-image
+  // ratio (docs/BENCHMARKS.md), so Paeth must win it by 6 %. Where it wins
+  // the first half by more than 12 %, the textured atlases measured (0.93-1.04
+  // of the whole image's ratio there) leave it the smaller.
+  size_t sn = 0, sp = 0;
+  for (int half = 0; half < 2; ++half) {
+    std::vector<std::pair<int, int>> part;
+    for (size_t k = size_t(half); k < bands.size(); k += 2) part.push_back(bands[k]);
+    const size_t n = compress(cn, filter_rows(PngFilter::kNone, px, part, row, channels)).size();
+    const size_t p = compress(cp, filter_rows(PngFilter::kPaeth, px, part, row, channels)).size();
+    if (n == 0 || p == 0) return Status::error("PNG encode: compression failed");
+    sn += n;
+    sp += p;
+    for (auto [y0, y1] : part) choice.sample_rows += y1 - y0;
+    if (25 * sp < 22 * sn || 4 * sp > 5 * sn) break;
+  }
+  choice.filter = 50 * sp < 47 * sn ? PngFilter::kPaeth : PngFilter::kNone;
+  return choice;
+}
+
+}  // namespace
+
+StatusOr<PngFilterChoice> choose_png_filter(int w, int h, int channels, const uint8_t* px, int level) {
+  if (w <= 0 || h <= 0 || channels < 1 || channels > 4 || level < 1 || level > kPngMaxLevel)
+    return Status::error("PNG filter choice: bad image shape or level");
+  Compressor cn(libdeflate_alloc_compressor(level)), cp(libdeflate_alloc_compressor(png_paeth_level(level)));
+  if (!cn || !cp) return Status::error("PNG encode: out of memory for the compressor");
+  std::vector<uint8_t> z;
+  return choose_filter(cn.get(), cp.get(), w, h, channels, px, &z);
+}
+
 StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint8_t* px, const PngOptions& o) {
   if (w <= 0 || h <= 0 || channels < 1 || channels > 4) return Status::error("PNG encode: bad image shape");
   if (o.compression_level < 0 || o.compression_level > kPngMaxLevel)
@@ -468,32 +522,9 @@ StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint
     libdeflate_compressor* cn = compressor(PngFilter::kNone);
     libdeflate_compressor* cp = compressor(PngFilter::kPaeth);
     if (!cn || !cp) return Status::error("PNG encode: out of memory for the compressor");
-    const std::vector<std::pair<int, int>> bands = sample_bands(h);
-    if (bands.size() == 1) {  // the sample is the image: keep the smaller
-      std::vector<uint8_t> zn = compress(cn, filter_rows(PngFilter::kNone, px, bands, row, channels));
-      std::vector<uint8_t> zp = compress(cp, filter_rows(PngFilter::kPaeth, px, bands, row, channels));
-      if (zn.empty() || zp.empty()) return Status::error("PNG encode: compression failed");
-      filter = zp.size() < zn.size() ? PngFilter::kPaeth : PngFilter::kNone;
-      z = std::move(filter == PngFilter::kPaeth ? zp : zn);
-    } else {
-      // Every other band first, and the rest only if that leaves it within
-      // 25 %. A band's first rows have no rows above them in deflate's
-      // window, which costs unfiltered rows more than Paeth ones: the sample
-      // put Paeth at 0.85-1.06 of its whole-image ratio (docs/BENCHMARKS.md),
-      // so Paeth must win it by 6 %.
-      size_t sn = 0, sp = 0;
-      for (int half = 0; half < 2; ++half) {
-        std::vector<std::pair<int, int>> part;
-        for (size_t k = size_t(half); k < bands.size(); k += 2) part.push_back(bands[k]);
-        const size_t n = compress(cn, filter_rows(PngFilter::kNone, px, part, row, channels)).size();
-        const size_t p = compress(cp, filter_rows(PngFilter::kPaeth, px, part, row, channels)).size();
-        if (n == 0 || p == 0) return Status::error("PNG encode: compression failed");
-        sn += n;
-        sp += p;
-        if (4 * sp < 3 * sn || 4 * sp > 5 * sn) break;
-      }
-      filter = 50 * sp < 47 * sn ? PngFilter::kPaeth : PngFilter::kNone;
-    }
+    StatusOr<PngFilterChoice> choice = choose_filter(cn, cp, w, h, channels, px, &z);
+    if (!choice.ok()) return choice.status();
+    filter = choice.value().filter;
   }
   if (z.empty()) {
     libdeflate_compressor* c = compressor(filter);

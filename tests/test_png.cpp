@@ -330,27 +330,34 @@ TEST(Png, HigherLevelsAreSmallerAndBadArgumentsAreRefused) {
   EXPECT_FALSE(encode_png(4, 4, 5, px.data()).ok());
 }
 
-// The 8x8 ordered dither of smooth light (what an untextured atlas holds)
-// compresses smaller unfiltered; a smooth texture with sensor-like noise
-// smaller Paeth-filtered. The chosen filter is the one that is smaller on the
+// The dithered image compresses smaller unfiltered, the textured one smaller
+// Paeth-filtered. The chosen filter is the one that is smaller on the
 // whole image, on every row, and the output is then that filter's, byte for
 // byte; level 0 stores rows unfiltered.
-TEST(Png, RowsAreFilteredTheWayThatCompressesSmaller) {
-  const int w = 512, h = 512;
+// The 8x8 ordered dither of smooth light (what an untextured atlas holds),
+// and a smooth texture with sensor-like noise; columns from `textured_from`
+// on are textured in the first (so 0 makes it the second).
+std::vector<uint8_t> filter_test_image(int w, int h, int textured_from) {
   static const int kBayer[8][8] = {{0, 32, 8, 40, 2, 34, 10, 42},  {48, 16, 56, 24, 50, 18, 58, 26},
                                    {12, 44, 4, 36, 14, 46, 6, 38},  {60, 28, 52, 20, 62, 30, 54, 22},
                                    {3, 35, 11, 43, 1, 33, 9, 41},   {51, 19, 59, 27, 49, 17, 57, 25},
                                    {15, 47, 7, 39, 13, 45, 5, 37},  {63, 31, 55, 23, 61, 29, 53, 21}};
-  std::vector<uint8_t> dithered(size_t(w) * h * 3), textured(dithered.size());
+  std::vector<uint8_t> px(size_t(w) * h * 3);
   std::mt19937 rng(5);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
       for (int c = 0; c < 3; ++c) {
         const double light = 80.0 + 6.0 * std::sin(x / 150.0 + c) + 4.0 * std::cos(y / 120.0);
-        dithered[(size_t(y) * w + x) * 3 + c] = uint8_t(std::floor(light + (kBayer[y & 7][x & 7] + 0.5) / 64.0));
         const double tex = 128.0 + 90.0 * std::sin(x / 23.0 + c) * std::cos(y / 31.0) + double(rng() % 5);
-        textured[(size_t(y) * w + x) * 3 + c] = uint8_t(std::lround(tex));
+        px[(size_t(y) * w + x) * 3 + c] = x >= textured_from ? uint8_t(std::lround(tex))
+                                                             : uint8_t(std::floor(light + (kBayer[y & 7][x & 7] + 0.5) / 64.0));
       }
+  return px;
+}
+
+TEST(Png, RowsAreFilteredTheWayThatCompressesSmaller) {
+  const int w = 512, h = 512;
+  const std::vector<uint8_t> dithered = filter_test_image(w, h, w), textured = filter_test_image(w, h, 0);
   auto encode = [&](const std::vector<uint8_t>& px, PngFilter f, int level) {
     PngOptions o;
     o.filter = f;
@@ -377,6 +384,41 @@ TEST(Png, RowsAreFilteredTheWayThatCompressesSmaller) {
   EXPECT_EQ(png_paeth_level(0), 0);
   EXPECT_EQ(png_paeth_level(kPngDefaultLevel), 1);
   EXPECT_EQ(png_paeth_level(kPngMaxLevel), kPngMaxLevel);
+}
+
+// The filter is chosen on half the sample's bands (4 of 8, 64 rows) when they
+// leave no doubt: Paeth more than 12 % smaller (textured, or 3/8 textured),
+// or more than 25 % larger (dithered): the filter that is smaller on the
+// whole image. Else on all 8 (1/4 textured), where Paeth must win by 6 %: the
+// choice is then within 6 % of the smaller. An image of at most 256 rows is
+// its own sample.
+TEST(Png, HalfTheSampleDecidesWhenItLeavesNoDoubt) {
+  const int w = 256, h = 1024;
+  for (auto [textured_from, filter, rows] : {std::tuple{0, PngFilter::kPaeth, 64}, std::tuple{160, PngFilter::kPaeth, 64},
+                                             std::tuple{192, PngFilter::kNone, 128}, std::tuple{256, PngFilter::kNone, 64}}) {
+    SCOPED_TRACE(textured_from);
+    const std::vector<uint8_t> px = filter_test_image(w, h, textured_from);
+    StatusOr<PngFilterChoice> c = choose_png_filter(w, h, 3, px.data(), kPngDefaultLevel);
+    ASSERT_TRUE(c.ok()) << c.status().message();
+    EXPECT_EQ(c.value().filter, filter);
+    EXPECT_EQ(c.value().sample_rows, rows);
+    size_t bytes[2];
+    for (PngFilter f : {PngFilter::kNone, PngFilter::kPaeth}) {
+      PngOptions o;
+      o.filter = f;
+      StatusOr<std::vector<uint8_t>> png = encode_png(w, h, 3, px.data(), o);
+      ASSERT_TRUE(png.ok());
+      bytes[f == PngFilter::kPaeth] = png.value().size();
+    }
+    const size_t chosen = bytes[filter == PngFilter::kPaeth], other = bytes[filter != PngFilter::kPaeth];
+    if (rows == 64) EXPECT_LT(chosen, other);
+    else EXPECT_LT(double(chosen), 1.06 * double(other));
+  }
+  const std::vector<uint8_t> small = filter_test_image(w, 256, 0);
+  StatusOr<PngFilterChoice> c = choose_png_filter(w, 256, 3, small.data(), kPngDefaultLevel);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c.value().sample_rows, 256);
+  EXPECT_FALSE(choose_png_filter(w, 256, 3, small.data(), 0).ok());
 }
 
 TEST(Png, FilesLumitexDidNotWriteDecodeAsOpenImageIoDecodesThem) {
