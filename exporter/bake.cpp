@@ -101,23 +101,23 @@ void dilate_columns(const uint8_t* __restrict mid, const uint8_t* __restrict abo
 }
 
 // The empty texels of a row (as it was, `row`) with a non-empty texel among
-// their 3x3 neighbours (col[-1..w] holds the column ORs) become kEdge in `out`.
-void mark_ring(const uint8_t* __restrict row, const uint8_t* __restrict col, uint8_t* __restrict out, int w) {
+// their 3x3 neighbours (col[-1..w] holds the column ORs) become kEdge in `out`;
+// adds the row's owned and edge texels to the counts.
+void mark_ring(const uint8_t* __restrict row, const uint8_t* __restrict col, uint8_t* __restrict out, int w,
+               uint64_t* owned, uint64_t* edge) {
+  // Branch-free, so GCC vectorises it: kEmpty is 0, so a texel that is not
+  // empty keeps its state, and an empty one becomes kEdge where a neighbour is set.
+  static_assert(kEmpty == 0);
+  uint32_t o = 0, e = 0;  // w < 2^31
   for (int x = 0; x < w; ++x) {
-    const bool ring = row[x] == kEmpty && (col[x - 1] | col[x] | col[x + 1]) != 0;
-    out[x] = ring ? uint8_t(kEdge) : row[x];
+    const uint8_t r = row[x], near = uint8_t(col[x - 1] | col[x] | col[x + 1]);
+    const uint8_t v = uint8_t(r | ((r == 0) & (near != 0)) * uint8_t(kEdge));
+    out[x] = v;
+    o += v == kOwned;
+    e += v == kEdge;
   }
-}
-
-// How many texels are owned and how many edge (a loop GCC vectorizes).
-void count_states(const uint8_t* __restrict state, size_t n, uint64_t* owned, uint64_t* edge) {
-  uint64_t o = 0, e = 0;
-  for (size_t i = 0; i < n; ++i) {
-    o += state[i] == kOwned;
-    e += state[i] == kEdge;
-  }
-  *owned = o;
-  *edge = e;
+  *owned += o;
+  *edge += e;
 }
 
 // The values of a chart's edge texels, after every triangle is rasterized:
@@ -140,7 +140,7 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
     uint8_t* col = column.data() + 1;  // col[-1] and col[W] stay 0
     dilate_columns(mid, above.data(), down, col, W);
     std::copy(mid, mid + W, original.data());
-    mark_ring(original.data(), col, mid, W);
+    mark_ring(original.data(), col, mid, W, &out->owned, &out->edge);
     above.swap(original);
   }
 
@@ -206,7 +206,7 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
       const double d2 = nearest_on_triangle(fixed[t], plane[t], px, py, &c1, &c2);
       if (d2 < best) { best = d2; best_t = t; b1 = c1; b2 = c2; if (d2 == 0.0) break; }
     }
-    if (best_t == UINT32_MAX) { state[i] = kEmpty; continue; }  // no triangle within reach
+    if (best_t == UINT32_MAX) { state[i] = kEmpty; --out->edge; continue; }  // no triangle within reach
     if (best_t != shader_t) {
       const SurfaceTriangle& st = surface.triangles[c.triangles[best_t]];
       shader.emplace(scene, st, c.side, quantity);
@@ -215,7 +215,6 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
     }
     out->value[i] = non_negative(shader->eval(b1, b2));
   }
-  count_states(state.data(), state.size(), &out->owned, &out->edge);
 }
 
 }  // namespace

@@ -55,6 +55,24 @@ void rasterize(const FixedTriangle& tri, int width, int height, F&& row) {
   // Rows whose open strip (j, j+1) meets the triangle.
   int row0 = int(std::max<int64_t>(0, floor_div(ymin, kSubpixel)));
   int row1 = int(std::min<int64_t>(height, ceil_div(ymax, kSubpixel)));
+  // The least and greatest x where the edges cross the line y = yc, strictly
+  // between their ends (none: lo = +inf, hi = -inf).
+  struct Crossings { double lo, hi; };
+  auto crossings = [&](int64_t yc) {
+    Crossings c{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    for (int k = 0; k < 3; ++k) {
+      const int n = (k + 1) % 3;
+      const int64_t ya = Y[k], yb = Y[n];
+      if ((yc - ya) * (yc - yb) < 0) {  // never for a horizontal edge
+        double t = double(yc - ya) / double(yb - ya);
+        double xc = double(X[k]) + t * double(X[n] - X[k]);
+        c.lo = std::min(c.lo, xc);
+        c.hi = std::max(c.hi, xc);
+      }
+    }
+    return c;
+  };
+  Crossings top = crossings(int64_t(row0) * kSubpixel);
   for (int j = row0; j < row1; ++j) {
     RowSpans s{j, 0, 0, 0, 0};
     // Texel centres of this row: y = j + 1/2; inside where every E >= bias.
@@ -82,23 +100,16 @@ void rasterize(const FixedTriangle& tri, int width, int height, F&& row) {
       if (i0 <= i1x) { s.own_begin = int(i0); s.own_end = int(i1x + 1); }
     }
     // Texels whose square meets the triangle: its x-range within the strip
-    // [j, j+1], from the vertices inside the strip and the edges' crossings.
+    // [j, j+1], from the vertices inside the strip and the edges' crossings
+    // of its top and bottom (the top's are the row above's bottom ones).
     const int64_t y0 = int64_t(j) * kSubpixel, y1 = y0 + kSubpixel;
-    double xl = 1e300, xr = -1e300;
-    for (int k = 0; k < 3; ++k) {
+    double xl = std::min(top.lo, 1e300), xr = std::max(top.hi, -1e300);
+    for (int k = 0; k < 3; ++k)
       if (Y[k] >= y0 && Y[k] <= y1) { xl = std::min(xl, double(X[k])); xr = std::max(xr, double(X[k])); }
-      int n = (k + 1) % 3;
-      int64_t ya = Y[k], yb = Y[n];
-      if (ya == yb) continue;
-      for (int64_t yc : {y0, y1}) {
-        if ((yc - ya) * (yc - yb) < 0) {
-          double t = double(yc - ya) / double(yb - ya);
-          double xc = double(X[k]) + t * double(X[n] - X[k]);
-          xl = std::min(xl, xc);
-          xr = std::max(xr, xc);
-        }
-      }
-    }
+    const Crossings bottom = crossings(y1);
+    xl = std::min(xl, bottom.lo);
+    xr = std::max(xr, bottom.hi);
+    top = bottom;
     if (xl <= xr) {
       // Texel i's square is (i*S, (i+1)*S); touched if it overlaps [xl, xr] with
       // positive length, or holds a point of a triangle that is a vertical sliver.

@@ -496,6 +496,51 @@ TEST(Bake, ALargeChartIsCountedBeforeItsBuffersGoBack) {
   EXPECT_EQ(b.value().report.texels_edge, edge);
 }
 
+// The counts a bake reports are the texels left in each state: owned and
+// edge are counted as the ring is marked, before the edge texels' values are
+// set. A disk of 48 thin triangles (a fan) and a sliver off its rim, at three
+// densities, so rows start and end mid-texel.
+TEST(Bake, CountsAreTheTexelsInEachState) {
+  std::vector<glm::dvec3> pos = {{0, 0, 0}};
+  std::vector<uint32_t> idx;
+  std::vector<glm::vec3> lux = {{500, 500, 500}};
+  const int n = 48;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2.0 * kPi * k / n, r = 1.0 + 0.3 * (k % 3);
+    pos.push_back({r * std::cos(a), r * std::sin(a), 0});
+    lux.push_back(glm::vec3(100.0f + 20.0f * float(k)));
+    idx.insert(idx.end(), {0, uint32_t(1 + k), uint32_t(1 + (k + 1) % n)});
+  }
+  pos.push_back({2.5, 0.001, 0});
+  lux.push_back(glm::vec3(900.0f));
+  idx.insert(idx.end(), {1, uint32_t(pos.size() - 1), 2});
+  Scene s = test::one_primitive_scene(pos, idx, lux);
+  Surface surf = collect_surface(s);
+  for (double density : {3.3, 17.0, 61.7}) {
+    SCOPED_TRACE(density);
+    std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+    ASSERT_FALSE(charts.empty());
+    uint64_t edge_total = 0;
+    for (Chart& c : charts) {
+      c.texels_per_metre = density;
+      chart_size_px(c, density, &c.width_px, &c.height_px);
+      c.gutter = 2;
+      ChartTexels tx;
+      bake_chart_values(s, surf, c, BakeQuantity::Luminance, &tx);
+      uint64_t owned = 0, edge = 0;
+      for (uint8_t st : tx.state) {
+        owned += st == kOwned;
+        edge += st == kEdge;
+      }
+      EXPECT_EQ(tx.owned, owned);
+      EXPECT_EQ(tx.edge, edge);
+      EXPECT_GT(owned, 0u);
+      edge_total += edge;
+    }
+    EXPECT_GT(edge_total, 0u);
+  }
+}
+
 TEST(Bake, IsolatedSubTexelTriangleStillGetsItsTexel) {
   // One tiny triangle: its only texel's centre is outside it, so the texel takes
   // the nearest point of the triangle.
