@@ -84,6 +84,10 @@ void set_texture_footprint(const Scene& scene, const SurfaceTriangle& st, const 
   shader.set_footprint(uv_area2 > 0 ? px_area2 / uv_area2 : 0.0);
 }
 
+// Four floats in one vector register (GCC's vector extension: SSE on x86-64,
+// NEON on ARM); each lane's arithmetic is a float's.
+using Lanes = TextureSampler::Lanes;
+
 // glm::max(v, vec3(0)) component by component, the same floats (a NaN stays),
 // without glm's call through a function pointer per component.
 inline glm::vec3 non_negative(const glm::vec3& v) {
@@ -271,33 +275,55 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
       uint8_t* state = &out->state[size_t(r.y) * W];
       if (r.own_begin < r.own_end) {
         if (shader.linear()) {
-          glm::vec3 v = v0 + float((r.own_begin + 0.5) - pl.x0) * vdx + float(cy - pl.y0) * vdy;
-          for (int i = r.own_begin; i < r.own_end; ++i, v += vdx) {
-            if (state[i] == kOwned) { ++out->overlapping; continue; }
+          // glm's float per component, in four lanes of one vector register
+          // (the fourth unused), and the span's end in a local: a byte store
+          // may alias anything, so a value read through a reference would be
+          // loaded again at every texel.
+          const glm::vec3 start = v0 + float((r.own_begin + 0.5) - pl.x0) * vdx + float(cy - pl.y0) * vdy;
+          Lanes v = {start.x, start.y, start.z, 0.0f};
+          const Lanes step = {vdx.x, vdx.y, vdx.z, 0.0f}, zero = {0.0f, 0.0f, 0.0f, 0.0f};
+          const int end = r.own_end;
+          uint64_t overlapping = 0;
+          for (int i = r.own_begin; i < end; ++i, v += step) {
+            if (state[i] == kOwned) { ++overlapping; continue; }
             state[i] = kOwned;
-            row[i] = non_negative(v);  // rounding must not make light negative
+            const Lanes kept = v < zero ? zero : v;  // non_negative(): rounding must not make light negative
+            std::memcpy(&row[i], &kept, sizeof(glm::vec3));
           }
+          out->overlapping += overlapping;
         } else if (shader.color_texture_only()) {
           // L = tex(uv) * A + SelfLum, with uv and A stepped linearly along the row.
+          // In lanes and locals, as the untextured loop above.
           glm::vec2 uv = uv_0 + float((r.own_begin + 0.5) - pl.x0) * uv_dx + float(cy - pl.y0) * uv_dy;
-          glm::vec3 a = a_0 + float((r.own_begin + 0.5) - pl.x0) * a_dx + float(cy - pl.y0) * a_dy;
-          const glm::vec3 self = shader.self_luminance();
+          const glm::vec3 a_start = a_0 + float((r.own_begin + 0.5) - pl.x0) * a_dx + float(cy - pl.y0) * a_dy;
+          const glm::vec3 self_v = shader.self_luminance();
+          Lanes a = {a_start.x, a_start.y, a_start.z, 0.0f};
+          const Lanes a_step = {a_dx.x, a_dx.y, a_dx.z, 0.0f}, self = {self_v.x, self_v.y, self_v.z, 0.0f};
+          const Lanes zero = {0.0f, 0.0f, 0.0f, 0.0f};
+          const glm::vec2 uv_step = uv_dx;
+          const int end = r.own_end;
+          uint64_t overlapping = 0;
           const TextureSampler& tex = shader.color_sampler();
           // The loop is written out twice: one generic lambda for both took
           // the textured kernel from 149-151 to 138-140 Mtexels/s.
-          if (tex.inside(uv, uv_dx, r.own_end - r.own_begin)) {  // no wrap along the span
-            for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
-              if (state[i] == kOwned) { ++out->overlapping; continue; }
+          if (tex.inside(uv, uv_step, end - r.own_begin)) {  // no wrap along the span
+            for (int i = r.own_begin; i < end; ++i, uv += uv_step, a += a_step) {
+              if (state[i] == kOwned) { ++overlapping; continue; }
               state[i] = kOwned;
-              row[i] = non_negative(glm::vec3(tex.inside(uv)) * a + self);
+              const Lanes l = tex.lanes_inside(uv) * a + self;
+              const Lanes kept = l < zero ? zero : l;
+              std::memcpy(&row[i], &kept, sizeof(glm::vec3));
             }
           } else {
-            for (int i = r.own_begin; i < r.own_end; ++i, uv += uv_dx, a += a_dx) {
-              if (state[i] == kOwned) { ++out->overlapping; continue; }
+            for (int i = r.own_begin; i < end; ++i, uv += uv_step, a += a_step) {
+              if (state[i] == kOwned) { ++overlapping; continue; }
               state[i] = kOwned;
-              row[i] = non_negative(glm::vec3(tex(uv)) * a + self);
+              const Lanes l = tex.lanes(uv) * a + self;
+              const Lanes kept = l < zero ? zero : l;
+              std::memcpy(&row[i], &kept, sizeof(glm::vec3));
             }
           }
+          out->overlapping += overlapping;
         } else {
           double b1 = pl.b1(r.own_begin + 0.5, cy), b2 = pl.b2(r.own_begin + 0.5, cy);
           for (int i = r.own_begin; i < r.own_end; ++i, b1 += pl.b1x, b2 += pl.b2x) {

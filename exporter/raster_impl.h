@@ -15,6 +15,17 @@ inline int64_t floor_div(int64_t a, int64_t b) {  // b > 0
 }
 inline int64_t ceil_div(int64_t a, int64_t b) { return -floor_div(-a, b); }
 
+// floor() and ceil() of a double well inside int64's range, as integers
+// (without SSE4.1's rounding instruction, std::floor is a longer sequence).
+inline int64_t floor_int(double x) {
+  const int64_t i = int64_t(x);  // towards zero
+  return i - (x < double(i));
+}
+inline int64_t ceil_int(double x) {
+  const int64_t i = int64_t(x);
+  return i + (x > double(i));
+}
+
 // Edge from a to b, oriented so the interior is where E > 0:
 // E(p) = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x).
 struct Edge {
@@ -113,9 +124,9 @@ void rasterize(const FixedTriangle& tri, int width, int height, F&& row) {
     if (xl <= xr) {
       // Texel i's square is (i*S, (i+1)*S); touched if it overlaps [xl, xr] with
       // positive length, or holds a point of a triangle that is a vertical sliver.
-      double fl = std::floor(xl / double(kSubpixel)), fr = std::ceil(xr / double(kSubpixel)) - 1;
+      int64_t fl = floor_int(xl / double(kSubpixel)), fr = ceil_int(xr / double(kSubpixel)) - 1;
       if (xr == xl) fr = fl;
-      int64_t t0 = std::max<int64_t>(0, int64_t(fl)), t1 = std::min<int64_t>(width - 1, int64_t(fr));
+      int64_t t0 = std::max<int64_t>(0, fl), t1 = std::min<int64_t>(width - 1, fr);
       if (t0 <= t1) { s.touch_begin = int(t0); s.touch_end = int(t1 + 1); }
     }
     if (s.own_begin < s.own_end) {

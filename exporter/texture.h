@@ -34,6 +34,11 @@ public:
     return inside(a_, from, to, n) && (!two_ || inside(b_, from, to, n));
   }
   glm::vec4 inside(glm::vec2 uv) const { return sample<true>(uv); }
+  // The same four floats, in the vector register they are computed in (for
+  // the bake's loops, which go on in lanes).
+  typedef float Lanes __attribute__((vector_size(16)));
+  Lanes lanes(glm::vec2 uv) const { return sample_lanes<false>(uv); }
+  Lanes lanes_inside(glm::vec2 uv) const { return sample_lanes<true>(uv); }
 
 private:
   struct Level {
@@ -42,24 +47,26 @@ private:
     Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
   };
   static Level level(const TextureLevel& lv, Wrap ws, Wrap wt) { return {lv.texels.data(), lv.width, lv.height, ws, wt}; }
-  // Four floats in one vector register (SSE on x86-64, NEON on ARM): each
-  // lane does what glm's vec4 operators do to one component, so the floats
-  // are glm's, in a vector instruction where glm's code has four scalar ones.
-  typedef float Lanes __attribute__((vector_size(16)));
+  // Lanes: four floats in one vector register (SSE on x86-64, NEON on ARM):
+  // each lane does what glm's vec4 operators do to one component, so the
+  // floats are glm's, in a vector instruction where glm's code has four
+  // scalar ones.
   static glm::vec4 vec4_of(Lanes v) {
     glm::vec4 out;
     std::memcpy(&out, &v, sizeof out);
     return out;
   }
   template <bool kInside>
-  glm::vec4 sample(glm::vec2 uv) const {
+  Lanes sample_lanes(glm::vec2 uv) const {
     Lanes v = bilinear<kInside>(a_, uv);
     if (two_) {
       const Lanes b = bilinear<kInside>(b_, uv);
       v = v + (b - v) * f_;
     }
-    return vec4_of(v);
+    return v;
   }
+  template <bool kInside>
+  glm::vec4 sample(glm::vec2 uv) const { return vec4_of(sample_lanes<kInside>(uv)); }
   // kInside: the caller knows the taps lie inside the level (inside() below),
   // so no coordinate is brought near the texture and no tap wrapped.
   template <bool kInside>
