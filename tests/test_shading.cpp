@@ -498,9 +498,11 @@ TEST(Bake, ALargeChartIsCountedBeforeItsBuffersGoBack) {
 
 // The counts a bake reports are the texels left in each state: owned and
 // edge are counted as the ring is marked, before the edge texels' values are
-// set. A disk of 48 thin triangles (a fan) and a sliver off its rim, at three
-// densities, so rows start and end mid-texel.
-TEST(Bake, CountsAreTheTexelsInEachState) {
+// set. fan_scene at three densities, so rows start and end mid-texel.
+// A disk of 48 thin triangles (a fan, rim at radius 1-1.6 m) and a sliver off
+// its rim, lit unevenly (one vertex below zero, so some values round below
+// zero and are clamped); uv0 runs from -0.7 to 2.3 across it, so taps wrap.
+static Scene fan_scene(Material m) {
   std::vector<glm::dvec3> pos = {{0, 0, 0}};
   std::vector<uint32_t> idx;
   std::vector<glm::vec3> lux = {{500, 500, 500}};
@@ -508,13 +510,19 @@ TEST(Bake, CountsAreTheTexelsInEachState) {
   for (int k = 0; k < n; ++k) {
     const double a = 2.0 * kPi * k / n, r = 1.0 + 0.3 * (k % 3);
     pos.push_back({r * std::cos(a), r * std::sin(a), 0});
-    lux.push_back(glm::vec3(100.0f + 20.0f * float(k)));
+    lux.push_back(glm::vec3(100.0f + 20.0f * float(k), k == 5 ? -300.0f : 40.0f * float(k % 4), 700.0f));
     idx.insert(idx.end(), {0, uint32_t(1 + k), uint32_t(1 + (k + 1) % n)});
   }
   pos.push_back({2.5, 0.001, 0});
   lux.push_back(glm::vec3(900.0f));
   idx.insert(idx.end(), {1, uint32_t(pos.size() - 1), 2});
-  Scene s = test::one_primitive_scene(pos, idx, lux);
+  Scene s = test::one_primitive_scene(pos, idx, lux, m);
+  for (const glm::dvec3& p : pos) s.primitives[0].uv0.push_back(glm::vec2(0.8f + 0.9f * float(p.x), 0.8f - 0.9f * float(p.y)));
+  return s;
+}
+
+TEST(Bake, CountsAreTheTexelsInEachState) {
+  Scene s = fan_scene(Material());
   Surface surf = collect_surface(s);
   for (double density : {3.3, 17.0, 61.7}) {
     SCOPED_TRACE(density);
@@ -539,6 +547,87 @@ TEST(Bake, CountsAreTheTexelsInEachState) {
     }
     EXPECT_GT(edge_total, 0u);
   }
+}
+
+// The bake's span loops (the untextured one and the colour-texture one, in
+// four float lanes) give the floats of glm's vec3 arithmetic stepped texel by
+// texel as they were first written: every owned texel bit for bit, on
+// fan_scene untextured and textured (taps wrapping and not, one mip level or
+// two), with self-luminance and the clamp at zero.
+TEST(Bake, SpanLoopsGiveGlmsFloats) {
+  Material textured;
+  textured.color_texture = 0;
+  textured.self_lum_nits = glm::vec3(0.5f, 1.5f, 0.0f);
+  for (Material m : {Material(), textured})
+    for (double density : {17.0, 61.7}) {
+      SCOPED_TRACE(density);
+      Scene s = fan_scene(m);
+      if (m.color_texture >= 0) s.textures.push_back(test_texture(37, 20));
+      Surface surf = collect_surface(s);
+      std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+      ASSERT_FALSE(charts.empty());
+      uint64_t compared = 0, clamped = 0;
+      for (Chart& c : charts) {
+        c.texels_per_metre = density;
+        chart_size_px(c, density, &c.width_px, &c.height_px);
+        c.gutter = 2;
+        ChartTexels tx;
+        bake_chart_values(s, surf, c, BakeQuantity::Luminance, &tx);
+        const int W = tx.width, H = tx.height;
+        std::vector<glm::vec3> want(size_t(W) * H);
+        std::vector<uint8_t> owned(size_t(W) * H, 0);
+        const std::vector<FixedTriangle> fixed = chart_triangles_fixed(c);
+        for (size_t t = 0; t < fixed.size(); ++t) {
+          const FixedTriangle& f = fixed[t];
+          if (doubled_area(f) == 0) continue;
+          const SurfaceTriangle& st = surf.triangles[c.triangles[t]];
+          TriangleShader sh(s, st, c.side, BakeQuantity::Luminance);
+          ASSERT_EQ(sh.linear(), m.color_texture < 0);
+          // The barycentric plane and the footprint, as the bake works them out.
+          const double q = 1.0 / double(kSubpixel);
+          const double x0 = f.x[0] * q, y0 = f.y[0] * q, x1 = f.x[1] * q, y1 = f.y[1] * q, x2 = f.x[2] * q, y2 = f.y[2] * q;
+          const double D = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0);
+          const double b1x = (y2 - y0) / D, b1y = -(x2 - x0) / D, b2x = -(y1 - y0) / D, b2y = (x1 - x0) / D;
+          if (!sh.linear()) {
+            const Primitive& pr = s.primitives[st.prim];
+            glm::dvec2 ua(pr.uv0[pr.indices[3 * st.index + 1]] - pr.uv0[pr.indices[3 * st.index]]);
+            glm::dvec2 ub(pr.uv0[pr.indices[3 * st.index + 2]] - pr.uv0[pr.indices[3 * st.index]]);
+            const double uv_area2 = std::fabs(ua.x * ub.y - ua.y * ub.x);
+            sh.set_footprint(std::fabs(double(doubled_area(f))) / double(kSubpixel * kSubpixel) / uv_area2);
+          }
+          auto plane = [&](auto v0, auto v1, auto v2) {
+            const auto d1 = v1 - v0, d2 = v2 - v0;
+            return std::array{v0, float(b1x) * d1 + float(b2x) * d2, float(b1y) * d1 + float(b2y) * d2};
+          };
+          const auto v = plane(sh.vertex_value(0), sh.vertex_value(1), sh.vertex_value(2));
+          const auto uv = plane(sh.uv0(0), sh.uv0(1), sh.uv0(2));
+          const auto a = plane(sh.color_factor(0), sh.color_factor(1), sh.color_factor(2));
+          rasterize(f, W, H, [&](const RowSpans& r) {
+            const float dx = float((r.own_begin + 0.5) - x0), dy = float(r.y + 0.5 - y0);
+            glm::vec3 value = v[0] + dx * v[1] + dy * v[2], factor = a[0] + dx * a[1] + dy * a[2];
+            glm::vec2 at = uv[0] + dx * uv[1] + dy * uv[2];
+            for (int i = r.own_begin; i < r.own_end; ++i, value += v[1], at += uv[1], factor += a[1]) {
+              const size_t k = size_t(r.y) * W + i;
+              if (owned[k]) continue;
+              owned[k] = 1;
+              const glm::vec3 l = sh.linear() ? value : glm::vec3(sh.color_sampler()(at)) * factor + sh.self_luminance();
+              want[k] = glm::max(l, glm::vec3(0.0f));
+              clamped += l.x < 0 || l.y < 0 || l.z < 0;
+            }
+          });
+        }
+        for (size_t k = 0; k < owned.size(); ++k) {
+          if (!owned[k]) continue;
+          ASSERT_EQ(tx.state[k], kOwned) << k;
+          ASSERT_EQ(std::memcmp(&tx.value[k], &want[k], sizeof(glm::vec3)), 0)
+              << k << ": " << tx.value[k].x << " " << tx.value[k].y << " " << tx.value[k].z << " against " << want[k].x
+              << " " << want[k].y << " " << want[k].z;
+          ++compared;
+        }
+      }
+      EXPECT_GT(compared, 1000u);
+      EXPECT_GT(clamped, 0u);
+    }
 }
 
 TEST(Bake, IsolatedSubTexelTriangleStillGetsItsTexel) {
