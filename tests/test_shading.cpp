@@ -496,6 +496,17 @@ TEST(Bake, ALargeChartIsCountedBeforeItsBuffersGoBack) {
   EXPECT_EQ(b.value().report.texels_edge, edge);
 }
 
+// The scene's charts at one density, each with a gutter of 2 texels.
+static std::vector<Chart> charts_at(const Scene& s, const Surface& surf, double density) {
+  std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+  for (Chart& c : charts) {
+    c.texels_per_metre = density;
+    chart_size_px(c, density, &c.width_px, &c.height_px);
+    c.gutter = 2;
+  }
+  return charts;
+}
+
 // The counts a bake reports are the texels left in each state: owned and
 // edge are counted as the ring is marked, before the edge texels' values are
 // set. fan_scene at three densities, so rows start and end mid-texel.
@@ -526,13 +537,10 @@ TEST(Bake, CountsAreTheTexelsInEachState) {
   Surface surf = collect_surface(s);
   for (double density : {3.3, 17.0, 61.7}) {
     SCOPED_TRACE(density);
-    std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+    const std::vector<Chart> charts = charts_at(s, surf, density);
     ASSERT_FALSE(charts.empty());
     uint64_t edge_total = 0;
-    for (Chart& c : charts) {
-      c.texels_per_metre = density;
-      chart_size_px(c, density, &c.width_px, &c.height_px);
-      c.gutter = 2;
+    for (const Chart& c : charts) {
       ChartTexels tx;
       bake_chart_values(s, surf, c, BakeQuantity::Luminance, &tx);
       uint64_t owned = 0, edge = 0;
@@ -564,13 +572,10 @@ TEST(Bake, SpanLoopsGiveGlmsFloats) {
       Scene s = fan_scene(m);
       if (m.color_texture >= 0) s.textures.push_back(test_texture(37, 20));
       Surface surf = collect_surface(s);
-      std::vector<Chart> charts = build_charts(s, surf, ChartSettings(), nullptr);
+      const std::vector<Chart> charts = charts_at(s, surf, density);
       ASSERT_FALSE(charts.empty());
       uint64_t compared = 0, clamped = 0;
-      for (Chart& c : charts) {
-        c.texels_per_metre = density;
-        chart_size_px(c, density, &c.width_px, &c.height_px);
-        c.gutter = 2;
+      for (const Chart& c : charts) {
         ChartTexels tx;
         bake_chart_values(s, surf, c, BakeQuantity::Luminance, &tx);
         const int W = tx.width, H = tx.height;
