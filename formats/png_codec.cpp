@@ -95,8 +95,8 @@ void filter_row(PngFilter f, const uint8_t* px, int y, size_t row, int bpp, uint
 // The rows [y0, y1) of each band, filtered, one after the other. Not inlined:
 // inlined into encode_png, GCC 12 left filter_row's Paeth loop scalar (the
 // paper scene's PNG encoding took 6.7 CPU-s instead of 5.8).
-[[gnu::noinline]] std::vector<uint8_t> filter_rows(PngFilter f, const uint8_t* px, const std::vector<std::pair<int, int>>& bands,
-                                 size_t row, int bpp) {
+[[gnu::noinline]] std::vector<uint8_t> filter_rows(PngFilter f, const uint8_t* px,
+                                                   const std::vector<std::pair<int, int>>& bands, size_t row, int bpp) {
   size_t n = 0;
   for (auto [y0, y1] : bands) n += size_t(y1 - y0);
   std::vector<uint8_t> raw(n * (row + 1));
@@ -469,7 +469,7 @@ StatusOr<PngFilterChoice> choose_filter(libdeflate_compressor* cn, libdeflate_co
     return choice;
   }
   // Every other band first, and the rest only if that leaves it in doubt:
-  // Paeth within 12 % better or 25 % worse. A band's first rows have no
+  // Paeth less than 12 % smaller and less than 25 % larger. A band's first rows have no
   // rows above them in deflate's window, which costs unfiltered rows more
   // than Paeth ones: the sample put Paeth at 0.85-1.06 of its whole-image
   // ratio (docs/BENCHMARKS.md), so Paeth must win it by 6 %. Where it wins
