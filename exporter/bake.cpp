@@ -269,7 +269,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
     const glm::vec3 a_0 = shader.color_factor(0), a_1 = shader.color_factor(1) - a_0, a_2 = shader.color_factor(2) - a_0;
     const glm::vec3 a_dx = float(pl.b1x) * a_1 + float(pl.b2x) * a_2, a_dy = float(pl.b1y) * a_1 + float(pl.b2y) * a_2;
 
-    rasterize(f, W, H, [&](const RowSpans& r) {
+    rasterize(f, W, H, [&](const RowSpans& r) __attribute__((always_inline)) {
       const double cy = r.y + 0.5;
       glm::vec3* row = &out->value[size_t(r.y) * W];
       uint8_t* state = &out->state[size_t(r.y) * W];
