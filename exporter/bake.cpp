@@ -88,6 +88,13 @@ void set_texture_footprint(const Scene& scene, const SurfaceTriangle& st, const 
 // NEON on ARM); each lane's arithmetic is a float's.
 using Lanes = TextureSampler::Lanes;
 
+// non_negative() of the lanes' first three floats, stored at `to`.
+inline void store_non_negative(Lanes v, glm::vec3* to) {
+  const Lanes zero = {0.0f, 0.0f, 0.0f, 0.0f};
+  const Lanes kept = v < zero ? zero : v;
+  std::memcpy(to, &kept, sizeof(glm::vec3));
+}
+
 // glm::max(v, vec3(0)) component by component, the same floats (a NaN stays),
 // without glm's call through a function pointer per component.
 inline glm::vec3 non_negative(const glm::vec3& v) {
@@ -281,14 +288,13 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           // loaded again at every texel.
           const glm::vec3 start = v0 + float((r.own_begin + 0.5) - pl.x0) * vdx + float(cy - pl.y0) * vdy;
           Lanes v = {start.x, start.y, start.z, 0.0f};
-          const Lanes step = {vdx.x, vdx.y, vdx.z, 0.0f}, zero = {0.0f, 0.0f, 0.0f, 0.0f};
+          const Lanes step = {vdx.x, vdx.y, vdx.z, 0.0f};
           const int end = r.own_end;
           uint64_t overlapping = 0;
           for (int i = r.own_begin; i < end; ++i, v += step) {
             if (state[i] == kOwned) { ++overlapping; continue; }
             state[i] = kOwned;
-            const Lanes kept = v < zero ? zero : v;  // non_negative(): rounding must not make light negative
-            std::memcpy(&row[i], &kept, sizeof(glm::vec3));
+            store_non_negative(v, &row[i]);  // rounding must not make light negative
           }
           out->overlapping += overlapping;
         } else if (shader.color_texture_only()) {
@@ -299,7 +305,6 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           const glm::vec3 self_v = shader.self_luminance();
           Lanes a = {a_start.x, a_start.y, a_start.z, 0.0f};
           const Lanes a_step = {a_dx.x, a_dx.y, a_dx.z, 0.0f}, self = {self_v.x, self_v.y, self_v.z, 0.0f};
-          const Lanes zero = {0.0f, 0.0f, 0.0f, 0.0f};
           const glm::vec2 uv_step = uv_dx;
           const int end = r.own_end;
           uint64_t overlapping = 0;
@@ -310,17 +315,13 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
             for (int i = r.own_begin; i < end; ++i, uv += uv_step, a += a_step) {
               if (state[i] == kOwned) { ++overlapping; continue; }
               state[i] = kOwned;
-              const Lanes l = tex.lanes_inside(uv) * a + self;
-              const Lanes kept = l < zero ? zero : l;
-              std::memcpy(&row[i], &kept, sizeof(glm::vec3));
+              store_non_negative(tex.lanes_inside(uv) * a + self, &row[i]);
             }
           } else {
             for (int i = r.own_begin; i < end; ++i, uv += uv_step, a += a_step) {
               if (state[i] == kOwned) { ++overlapping; continue; }
               state[i] = kOwned;
-              const Lanes l = tex.lanes(uv) * a + self;
-              const Lanes kept = l < zero ? zero : l;
-              std::memcpy(&row[i], &kept, sizeof(glm::vec3));
+              store_non_negative(tex.lanes(uv) * a + self, &row[i]);
             }
           }
           out->overlapping += overlapping;

@@ -67,10 +67,10 @@ void rasterize(const FixedTriangle& tri, int width, int height, F&& row) {
   int row0 = int(std::max<int64_t>(0, floor_div(ymin, kSubpixel)));
   int row1 = int(std::min<int64_t>(height, ceil_div(ymax, kSubpixel)));
   // The least and greatest x where the edges cross the line y = yc, strictly
-  // between their ends (none: lo = +inf, hi = -inf).
+  // between their ends (none: lo = 1e300, hi = -1e300, so lo > hi).
   struct Crossings { double lo, hi; };
   auto crossings = [&](int64_t yc) {
-    Crossings c{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    Crossings c{1e300, -1e300};
     for (int k = 0; k < 3; ++k) {
       const int n = (k + 1) % 3;
       const int64_t ya = Y[k], yb = Y[n];
@@ -114,7 +114,7 @@ void rasterize(const FixedTriangle& tri, int width, int height, F&& row) {
     // [j, j+1], from the vertices inside the strip and the edges' crossings
     // of its top and bottom (the top's are the row above's bottom ones).
     const int64_t y0 = int64_t(j) * kSubpixel, y1 = y0 + kSubpixel;
-    double xl = std::min(top.lo, 1e300), xr = std::max(top.hi, -1e300);
+    double xl = top.lo, xr = top.hi;
     for (int k = 0; k < 3; ++k)
       if (Y[k] >= y0 && Y[k] <= y1) { xl = std::min(xl, double(X[k])); xr = std::max(xr, double(X[k])); }
     const Crossings bottom = crossings(y1);

@@ -279,7 +279,11 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
   size_t plte_n = 0;
   const uint8_t* trns = nullptr;
   size_t trns_n = 0;
-  std::vector<uint8_t> idat;
+  // The zlib stream: where it lies in the file when it is one IDAT chunk (as
+  // lumitex writes images below 1 GiB), else the chunks' data copied together.
+  const uint8_t* stream = nullptr;
+  size_t stream_n = 0;
+  std::vector<uint8_t> joined;
   bool idat_seen = false, idat_done = false, iend = false;
   for (size_t at = 8; !iend;) {
     if (size - at < 12) return idat_seen ? "the file ends before its IEND chunk" : "the file ends before its image data";
@@ -323,8 +327,11 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
       trns_n = len;
     } else if (name == "IDAT") {
       if (idat_done) return "IDAT chunks that are not consecutive";
+      if (idat_seen && joined.empty()) joined.assign(stream, stream + stream_n);  // a second chunk
+      if (idat_seen) joined.insert(joined.end(), data, data + len);
       idat_seen = true;
-      idat.insert(idat.end(), data, data + len);
+      stream = joined.empty() ? data : joined.data();
+      stream_n = joined.empty() ? len : joined.size();
     } else if (name == "IEND") {
       iend = true;
     }
@@ -350,17 +357,17 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
   // Deflate expands at most 1032 to 1: a stream too short for the image is
   // refused before anything that size is allocated.
   const std::string dims = std::to_string(w) + " x " + std::to_string(h);
-  if (raw_size / 1032 > idat.size() + 64) return "the image data is too short for a " + dims + " image";
+  if (raw_size / 1032 > stream_n + 64) return "the image data is too short for a " + dims + " image";
   std::unique_ptr<uint8_t[]> raw(new uint8_t[raw_size + 8]);  // + 8: unpaeth_row reads past a row
   std::memset(raw.get() + raw_size, 0, 8);
   std::unique_ptr<libdeflate_decompressor, DecompressorFree> d(libdeflate_alloc_decompressor());
   if (!d) return "out of memory for the PNG decoder";
 #ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
-  const libdeflate_result inflated = libdeflate_zlib_decompress(d.get(), idat.data(), idat.size(), raw.get(), raw_size, nullptr);
+  const libdeflate_result inflated = libdeflate_zlib_decompress(d.get(), stream, stream_n, raw.get(), raw_size, nullptr);
 #else  // the deflate stream without zlib's header and adler32
   size_t used = 0;
-  const libdeflate_result inflated = idat.size() < 2 ? LIBDEFLATE_BAD_DATA
-      : libdeflate_deflate_decompress_ex(d.get(), idat.data() + 2, idat.size() - 2, raw.get(), raw_size, &used, nullptr);
+  const libdeflate_result inflated = stream_n < 2 ? LIBDEFLATE_BAD_DATA
+      : libdeflate_deflate_decompress_ex(d.get(), stream + 2, stream_n - 2, raw.get(), raw_size, &used, nullptr);
 #endif
   switch (inflated) {
     case LIBDEFLATE_SUCCESS: break;
@@ -368,7 +375,7 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
     case LIBDEFLATE_INSUFFICIENT_SPACE: return "the image data holds more bytes than a " + dims + " image needs";
     default: return "the image data is not a valid zlib stream";
   }
-  std::vector<uint8_t>().swap(idat);
+  std::vector<uint8_t>().swap(joined);
   out->width = int(w);
   out->height = int(h);
   out->channels = channels;
