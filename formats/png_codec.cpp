@@ -195,36 +195,78 @@ uint32_t be32(const uint8_t* p) { return uint32_t(p[0]) << 24 | uint32_t(p[1]) <
 typedef int16_t Lanes16 __attribute__((vector_size(16)));
 typedef uint8_t Bytes8 __attribute__((vector_size(8)));
 
+inline Lanes16 load_pixel(const uint8_t* p) {
+  Bytes8 b;
+  std::memcpy(&b, p, 8);
+  return __builtin_convertvector(b, Lanes16);
+}
+
+// The pixel x (filtered) plus Paeth's predictor of its left neighbour a, the
+// pixel above b and the pixel above left c, in the low 8 bits of each lane.
+inline Lanes16 unpaeth_pixel(Lanes16 x, Lanes16 a, Lanes16 b, Lanes16 c) {
+  const Lanes16 p = b - c, q = a - c, pc0 = p + q;
+  const Lanes16 pa = p < 0 ? -p : p, pb = q < 0 ? -q : q, pc = pc0 < 0 ? -pc0 : pc0;
+  const Lanes16 pred = (pa <= pb) & (pa <= pc) ? a : (pb <= pc ? b : c);
+  return (x + pred) & 0xFF;
+}
+
+// The pixel's kBpp bytes of v stored at r.
+template <size_t kBpp>
+inline void store_pixel(uint8_t* r, Lanes16 v) {
+  const Bytes8 out = __builtin_convertvector(v, Bytes8);
+  uint64_t bytes;  // through a general register: a copy of kBpp bytes went by the stack
+  std::memcpy(&bytes, &out, 8);
+  if constexpr (__BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__) {
+    for (size_t k = 0; k < kBpp; ++k) r[k] = out[k];
+  } else if constexpr (kBpp == 3 || kBpp == 6) {
+    const uint32_t head = uint32_t(bytes);
+    std::memcpy(r, &head, kBpp - kBpp / 3);
+    r[kBpp - 1] = uint8_t(bytes >> (8 * (kBpp - 1)));
+    if constexpr (kBpp == 6) r[4] = uint8_t(bytes >> 32);
+  } else {
+    std::memcpy(r, &bytes, kBpp);
+  }
+}
+
 template <size_t kBpp>
 void unpaeth_row(uint8_t* r, const uint8_t* prev, size_t n) {
-  auto load = [](const uint8_t* p) {
-    Bytes8 b;
-    std::memcpy(&b, p, 8);
-    return __builtin_convertvector(b, Lanes16);
-  };
   for (size_t i = 0; i < kBpp; ++i) r[i] = uint8_t(r[i] + prev[i]);  // the predictor is the byte above
-  Lanes16 a = load(r), c = load(prev);
+  Lanes16 a = load_pixel(r), c = load_pixel(prev);
   for (size_t i = kBpp; i < n; i += kBpp) {
-    const Lanes16 b = load(prev + i), x = load(r + i);
-    const Lanes16 p = b - c, q = a - c, pc0 = p + q;
-    const Lanes16 pa = p < 0 ? -p : p, pb = q < 0 ? -q : q, pc = pc0 < 0 ? -pc0 : pc0;
-    const Lanes16 pred = (pa <= pb) & (pa <= pc) ? a : (pb <= pc ? b : c);
-    const Lanes16 v = (x + pred) & 0xFF;
-    const Bytes8 out = __builtin_convertvector(v, Bytes8);
-    uint64_t bytes;  // through a general register: a copy of kBpp bytes went by the stack
-    std::memcpy(&bytes, &out, 8);
-    if constexpr (__BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__) {
-      for (size_t k = 0; k < kBpp; ++k) r[i + k] = out[k];
-    } else if constexpr (kBpp == 3 || kBpp == 6) {
-      const uint32_t head = uint32_t(bytes);
-      std::memcpy(r + i, &head, kBpp - kBpp / 3);
-      r[i + kBpp - 1] = uint8_t(bytes >> (8 * (kBpp - 1)));
-      if constexpr (kBpp == 6) r[i + 4] = uint8_t(bytes >> 32);
-    } else {
-      std::memcpy(r + i, &bytes, kBpp);
-    }
+    const Lanes16 b = load_pixel(prev + i), v = unpaeth_pixel(load_pixel(r + i), a, b, c);
+    store_pixel<kBpp>(r + i, v);
     a = v;
     c = b;
+  }
+}
+
+// Two Paeth rows, r0 below prev and r1 below r0, undone together: row r1 one
+// pixel behind r0, so each step has two independent chains of pixels where
+// one row has one (a pixel needs its left neighbour first). r1's pixels
+// above come from r0's in registers, not from memory: a load of bytes just
+// stored in pieces waits for the stores.
+template <size_t kBpp>
+void unpaeth_two_rows(uint8_t* r0, uint8_t* r1, const uint8_t* prev, size_t n) {
+  for (size_t i = 0; i < kBpp; ++i) r0[i] = uint8_t(r0[i] + prev[i]);
+  for (size_t i = 0; i < kBpp; ++i) r1[i] = uint8_t(r1[i] + r0[i]);
+  Lanes16 a0 = load_pixel(r0), c0 = load_pixel(prev);  // r0: its last pixel and the one above it
+  Lanes16 a1 = load_pixel(r1), c1 = a0;                // r1: the same; r1's above is r0
+  size_t i = kBpp;
+  for (; i < n; i += kBpp) {
+    const Lanes16 b0 = load_pixel(prev + i), v0 = unpaeth_pixel(load_pixel(r0 + i), a0, b0, c0);
+    store_pixel<kBpp>(r0 + i, v0);
+    if (i > kBpp) {  // r1's pixel i - kBpp: above it r0's a0, above left c1
+      const Lanes16 v1 = unpaeth_pixel(load_pixel(r1 + i - kBpp), a1, a0, c1);
+      store_pixel<kBpp>(r1 + i - kBpp, v1);
+      a1 = v1;
+      c1 = a0;
+    }
+    a0 = v0;
+    c0 = b0;
+  }
+  if (n > kBpp) {  // r1's last pixel
+    const Lanes16 v1 = unpaeth_pixel(load_pixel(r1 + n - kBpp), a1, a0, c1);
+    store_pixel<kBpp>(r1 + n - kBpp, v1);
   }
 }
 
@@ -257,6 +299,18 @@ void unfilter_row(uint8_t type, uint8_t* r, const uint8_t* prev, size_t n, size_
   }
 }
 
+// Two consecutive Paeth rows undone together (unpaeth_two_rows).
+void unpaeth_two(uint8_t* r0, uint8_t* r1, const uint8_t* prev, size_t n, size_t bpp) {
+  switch (bpp) {
+    case 1: unpaeth_two_rows<1>(r0, r1, prev, n); break;
+    case 2: unpaeth_two_rows<2>(r0, r1, prev, n); break;
+    case 3: unpaeth_two_rows<3>(r0, r1, prev, n); break;
+    case 4: unpaeth_two_rows<4>(r0, r1, prev, n); break;
+    case 6: unpaeth_two_rows<6>(r0, r1, prev, n); break;
+    default: unpaeth_two_rows<8>(r0, r1, prev, n); break;
+  }
+}
+
 struct DecompressorFree {
   void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
 };
@@ -269,7 +323,7 @@ struct DecompressorFree {
 // unfiltered in place and spread to RGBA with tRNS applied, as libspng's
 // SPNG_FMT_RGBA8 / RGBA16 with SPNG_DECODE_TRNS gives them
 // (tests/test_png.cpp compares the two). On the paper scene's 5,000 PNG
-// textures about twice libspng's speed (`lumitex_bench png-decode`,
+// textures 2.9x libspng's speed (`lumitex_bench png-decode`,
 // docs/BENCHMARKS.md).
 std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& check, PngPixels* out) {
   if (!is_png(bytes, size)) return "no PNG signature";
@@ -396,10 +450,19 @@ std::string decode_png(const uint8_t* bytes, size_t size, const PngSizeCheck& ch
   }
   const std::vector<uint8_t> zeros(row + 8, 0);
   const uint8_t* prev = zeros.data();
+  bool undone = false;  // the row's filter undone with the row above's
   for (uint32_t y = 0; y < h; ++y) {
     uint8_t* r = raw.get() + size_t(y) * (row + 1);
     if (r[0] > 4) return "row " + std::to_string(y) + " has filter type " + std::to_string(r[0]) + " (PNG has 0 to 4)";
-    unfilter_row(r[0], r + 1, prev, row, bpp);
+    uint8_t* next = r + row + 1;
+    if (undone) {
+      undone = false;
+    } else if (r[0] == 4 && y + 1 < h && next[0] == 4) {
+      unpaeth_two(r + 1, next + 1, prev, row, bpp);
+      undone = true;
+    } else {
+      unfilter_row(r[0], r + 1, prev, row, bpp);
+    }
     const uint8_t* s = r + 1;
     prev = s;
     if (!out->sixteen_bit) {

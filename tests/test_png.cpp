@@ -10,6 +10,7 @@
 #include <OpenImageIO/imageio.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -166,8 +167,8 @@ TEST(Png, EveryChannelCountLevelAndFilterDecodesToThePixelsWritten) {
 
 namespace {
 
-// A PNG whose rows are random bytes behind random filter types, so every
-// filter meets every kind of byte: colour type `type` at `depth` bits, with a
+// A PNG whose rows are random bytes behind random filter types (half of them
+// Paeth), so every filter meets every kind of byte: colour type `type` at `depth` bits, with a
 // tRNS chunk or not (types 0, 2, 3), Adam7-interlaced or not. Some pixels of
 // unfiltered rows are the tRNS colour, so it is met.
 std::vector<uint8_t> random_png(int w, int h, int type, int depth, bool trns, bool interlace, unsigned seed) {
@@ -181,7 +182,8 @@ std::vector<uint8_t> random_png(int w, int h, int type, int depth, bool trns, bo
     if (pw <= 0 || ph <= 0) return;
     const size_t row = (size_t(pw) * bits + 7) / 8;
     for (int y = 0; y < ph; ++y) {
-      const uint8_t f = uint8_t(rng() % 5);
+      // Half the rows Paeth, so runs of them (undone two at a time) are met.
+      const uint8_t f = uint8_t(std::min<uint32_t>(rng() % 8, 4));
       raw.push_back(f);
       const size_t at = raw.size();
       for (size_t i = 0; i < row; ++i) raw.push_back(uint8_t(rng()));
