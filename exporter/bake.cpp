@@ -90,9 +90,15 @@ using Lanes = TextureSampler::Lanes;
 
 // non_negative() of the lanes' first three floats, stored at `to`.
 inline void store_non_negative(Lanes v, glm::vec3* to) {
+  typedef float Pair __attribute__((vector_size(8)));
   const Lanes zero = {0.0f, 0.0f, 0.0f, 0.0f};
   const Lanes kept = v < zero ? zero : v;
-  std::memcpy(to, &kept, sizeof(glm::vec3));
+  // Lanes 0-1 and lane 2 stored from the register: a copy of 12 bytes of it
+  // went by the stack, and the load of its last 4 waited for the store.
+  const Pair xy = __builtin_shufflevector(kept, kept, 0, 1);
+  const float z = kept[2];
+  std::memcpy(to, &xy, sizeof xy);
+  std::memcpy(reinterpret_cast<float*>(to) + 2, &z, sizeof z);
 }
 
 // glm::max(v, vec3(0)) component by component, the same floats (a NaN stays),
@@ -309,19 +315,27 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
           const int end = r.own_end;
           uint64_t overlapping = 0;
           const TextureSampler& tex = shader.color_sampler();
-          // The loop is written out twice: one generic lambda for both took
-          // the textured kernel from 149-151 to 138-140 Mtexels/s.
-          if (tex.inside(uv, uv_step, end - r.own_begin)) {  // no wrap along the span
-            for (int i = r.own_begin; i < end; ++i, uv += uv_step, a += a_step) {
-              if (state[i] == kOwned) { ++overlapping; continue; }
-              state[i] = kOwned;
-              store_non_negative(tex.lanes_inside(uv) * a + self, &row[i]);
-            }
-          } else {
-            for (int i = r.own_begin; i < end; ++i, uv += uv_step, a += a_step) {
-              if (state[i] == kOwned) { ++overlapping; continue; }
-              state[i] = kOwned;
-              store_non_negative(tex.lanes(uv) * a + self, &row[i]);
+          // Runs of texels whose taps lie in one copy of the texture (the
+          // texture itself, or one tile of a repeated one) step without a wrap;
+          // a texel near a copy's edge takes the wrap on its own. The loop is
+          // written out twice: one generic lambda for both took the textured
+          // kernel from 149-151 to 138-140 Mtexels/s.
+          for (int i = r.own_begin; i < end;) {
+            TextureSampler::Tile tile;
+            const int n = tex.inside_run(uv, uv_step, end - i, &tile);
+            if (n) {
+              for (const int stop = i + n; i < stop; ++i, uv += uv_step, a += a_step) {
+                if (state[i] == kOwned) { ++overlapping; continue; }
+                state[i] = kOwned;
+                store_non_negative(tex.inside(uv, tile) * a + self, &row[i]);
+              }
+            } else {
+              if (state[i] == kOwned) ++overlapping;
+              else {
+                state[i] = kOwned;
+                store_non_negative(tex.lanes(uv) * a + self, &row[i]);
+              }
+              ++i, uv += uv_step, a += a_step;
             }
           }
           out->overlapping += overlapping;

@@ -1,5 +1,8 @@
 #include "exporter/texture.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace lumitex {
 
 TextureSampler::TextureSampler(const Texture& t, float lod) {
@@ -21,8 +24,32 @@ TextureSampler::TextureSampler(const Texture& t, float lod) {
   }
 }
 
+int TextureSampler::shorter_run(int kx, int ky, glm::vec2 from, glm::vec2 step, int count) const {
+  // Along each axis of each level, the steps from the first tap coordinate to
+  // the margin at the end the run moves towards (the margin taken for the
+  // whole count: it only shrinks with n). Rounding may make that one too
+  // many, so the result is checked, and one fewer tried.
+  double n = count;
+  auto axis = [&](double x0, double dx, double lo, double hi, double m) {
+    if (!(x0 >= lo + m && x0 <= hi - m)) n = 0;
+    else if (dx > 0) n = std::min(n, std::floor((hi - m - x0) / dx) + 1);
+    else if (dx < 0) n = std::min(n, std::floor((x0 - lo - m) / -dx) + 1);
+  };
+  for (const Level* lv : {&a_, &b_}) {
+    if (lv == &b_ && !two_) break;
+    const double w = lv->width, h = lv->height, cx = double(kx) * w, cy = double(ky) * h;
+    axis(from.x * float(lv->width) - 0.5f, double(step.x) * w, cx, cx + w - 1.0,
+         1.0 + double(count + 2) * (cx + w) * 0x1p-24);
+    axis(from.y * float(lv->height) - 0.5f, double(step.y) * h, cy, cy + h - 1.0,
+         1.0 + double(count + 2) * (cy + h) * 0x1p-24);
+  }
+  for (int k = int(n); k >= std::max(1, int(n) - 1); --k)
+    if (inside(kx, ky, from, step, k)) return k;
+  return 0;
+}
+
 glm::vec4 sample_level(const TextureLevel& lv, Wrap ws, Wrap wt, glm::vec2 uv) {
-  return TextureSampler::vec4_of(TextureSampler::bilinear<false>(TextureSampler::level(lv, ws, wt), uv));
+  return TextureSampler::vec4_of(TextureSampler::bilinear<false>(TextureSampler::level(lv, ws, wt), uv, 0));
 }
 
 glm::vec4 sample_texture(const Texture& t, glm::vec2 uv, float lod) { return TextureSampler(t, lod)(uv); }

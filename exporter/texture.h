@@ -3,6 +3,8 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <glm/glm.hpp>
 
@@ -26,19 +28,32 @@ public:
   TextureSampler() = default;
   TextureSampler(const Texture& texture, float lod);
   glm::vec4 operator()(glm::vec2 uv) const { return sample<false>(uv); }
-  // True when the n uvs from, from + step, ... (each the last plus step, in
-  // floats) read taps inside every level: no wrap applies to them, and
-  // inside(uv) gives the same floats as (*this)(uv) for each.
-  bool inside(glm::vec2 from, glm::vec2 step, int n) const {
-    const glm::vec2 to = from + float(n - 1) * step;
-    return inside(a_, from, to, n) && (!two_ || inside(b_, from, to, n));
+  // Where a run of lookups reads one copy of the texture: the texel offsets of
+  // that copy in each level (0 for the texture itself).
+  struct Tile {
+    ptrdiff_t a = 0, b = 0;
+  };
+  // The number n <= count of uvs from, from + step, ... (each the last plus
+  // step, in floats, as the bake steps them) that read taps inside one copy of
+  // the texture in every level: the texture itself (uv in [0, 1)), or, along an
+  // axis that repeats, the copy at a whole offset k >= 0 (uv in [k, k + 1): a
+  // texture tiled across a face). For each of them inside(uv, *tile) gives the
+  // same floats as lanes(uv), without a wrap. 0 when the first uv is not
+  // inside a copy (near its edge, outside a clamped texture, or below 0).
+  int inside_run(glm::vec2 from, glm::vec2 step, int count, Tile* tile) const {
+    if (!(from.x >= 0.0f && from.y >= 0.0f && from.x < float(kMaxCopy) && from.y < float(kMaxCopy))) return 0;
+    const int kx = int(from.x), ky = int(from.y);
+    if ((kx && a_.wrap_s != Wrap::Repeat) || (ky && a_.wrap_t != Wrap::Repeat)) return 0;
+    const int n = inside(kx, ky, from, step, count) ? count : shorter_run(kx, ky, from, step, count);
+    if (n) *tile = {copy_offset(a_, kx, ky), two_ ? copy_offset(b_, kx, ky) : 0};
+    return n;
   }
-  glm::vec4 inside(glm::vec2 uv) const { return sample<true>(uv); }
-  // The same four floats, in the vector register they are computed in (for
-  // the bake's loops, which go on in lanes).
+  // The same four floats as lanes(uv) for a uv of a run that inside_run gave
+  // `tile` for, in the vector register they are computed in (for the bake's
+  // loops, which go on in lanes).
   typedef float Lanes __attribute__((vector_size(16)));
-  Lanes lanes(glm::vec2 uv) const { return sample_lanes<false>(uv); }
-  Lanes lanes_inside(glm::vec2 uv) const { return sample_lanes<true>(uv); }
+  Lanes lanes(glm::vec2 uv) const { return sample_lanes<false>(uv, {}); }
+  Lanes inside(glm::vec2 uv, const Tile& tile) const { return sample_lanes<true>(uv, tile); }
 
 private:
   struct Level {
@@ -57,31 +72,51 @@ private:
     return out;
   }
   template <bool kInside>
-  Lanes sample_lanes(glm::vec2 uv) const {
-    Lanes v = bilinear<kInside>(a_, uv);
+  Lanes sample_lanes(glm::vec2 uv, const Tile& tile) const {
+    Lanes v = bilinear<kInside>(a_, uv, tile.a);
     if (two_) {
-      const Lanes b = bilinear<kInside>(b_, uv);
+      const Lanes b = bilinear<kInside>(b_, uv, tile.b);
       v = v + (b - v) * f_;
     }
     return v;
   }
   template <bool kInside>
-  glm::vec4 sample(glm::vec2 uv) const { return vec4_of(sample_lanes<kInside>(uv)); }
-  // kInside: the caller knows the taps lie inside the level (inside() below),
-  // so no coordinate is brought near the texture and no tap wrapped.
+  glm::vec4 sample(glm::vec2 uv) const { return vec4_of(sample_lanes<kInside>(uv, {})); }
+  // kInside: the caller knows the taps lie inside one copy of the level
+  // (inside_run above), so no coordinate is brought near the texture and no
+  // tap wrapped; `shift` is the copy's offset, in texels.
   template <bool kInside>
-  static Lanes bilinear(const Level& lv, glm::vec2 uv);
-  // x = u w - 0.5 (the tap coordinate bilinear() works out) within [0, w - 1)
-  // by a margin at both ends of the segment, and the same for v. The steps
-  // are monotonic, so the uvs between stay between the ends but for the
-  // rounding of n additions: below n 2^-25 in a uv under 1, so below
-  // n w 2^-25 texels. The margin is a texel more than twice that.
-  static bool inside(const Level& lv, glm::vec2 from, glm::vec2 to, int n) {
-    const float w = float(lv.width), h = float(lv.height);
-    const float mx = 1.0f + float(n) * w * 0x1p-24f, my = 1.0f + float(n) * h * 0x1p-24f;
-    const float x0 = from.x * w - 0.5f, x1 = to.x * w - 0.5f, y0 = from.y * h - 0.5f, y1 = to.y * h - 0.5f;
-    return std::min(x0, x1) >= mx && std::max(x0, x1) <= w - 1.0f - mx && std::min(y0, y1) >= my &&
-           std::max(y0, y1) <= h - 1.0f - my;
+  static Lanes bilinear(const Level& lv, glm::vec2 uv, ptrdiff_t shift);
+  // The copies inside_run takes: below this uv, and within 2^20 texels of the
+  // level's origin, so the uvs need no bringing near (bilinear) and the tap
+  // coordinates keep a precision far below the margin.
+  static constexpr int kMaxCopy = 9999, kMaxCopyTexels = 1 << 20;
+  static ptrdiff_t copy_offset(const Level& lv, int kx, int ky) {
+    return ptrdiff_t(ky) * lv.height * lv.width + ptrdiff_t(kx) * lv.width;
+  }
+  bool inside(int kx, int ky, glm::vec2 from, glm::vec2 step, int n) const {
+    const glm::vec2 to = from + float(n - 1) * step;
+    return inside(a_, kx, ky, from, to, n) && (!two_ || inside(b_, kx, ky, from, to, n));
+  }
+  // The longest run from `from` inside the copy (kx, ky), when the whole count
+  // is not: worked out along each axis of each level, then checked (texture.cpp).
+  int shorter_run(int kx, int ky, glm::vec2 from, glm::vec2 step, int count) const;
+  // x = u w - 0.5 (the tap coordinate bilinear() works out) within
+  // [kx w, kx w + w - 1) by a margin at both ends of the segment, and the same
+  // for v. The steps are monotonic, so the uvs between stay between the ends
+  // but for the rounding of the n additions and of `to`: each below u 2^-24
+  // for u below kx + 1, so below (n + 2) (kx + 1) w 2^-24 texels together. The
+  // margin is a texel more than that.
+  static bool inside(const Level& lv, int kx, int ky, glm::vec2 from, glm::vec2 to, int n) {
+    // In floats: below 2^20, the copy's bounds are exact, and the margin's
+    // rounding is far below its own size.
+    const int64_t ex = int64_t(kx + 1) * lv.width, ey = int64_t(ky + 1) * lv.height;  // the copy's far ends, in texels
+    if (ex > kMaxCopyTexels || ey > kMaxCopyTexels) return false;
+    const float mx = 1.0f + float(n + 2) * float(ex) * 0x1p-24f, my = 1.0f + float(n + 2) * float(ey) * 0x1p-24f;
+    const float x0 = from.x * float(lv.width) - 0.5f, x1 = to.x * float(lv.width) - 0.5f;
+    const float y0 = from.y * float(lv.height) - 0.5f, y1 = to.y * float(lv.height) - 0.5f;
+    return std::min(x0, x1) >= float(ex - lv.width) + mx && std::max(x0, x1) <= float(ex - 1) - mx &&
+           std::min(y0, y1) >= float(ey - lv.height) + my && std::max(y0, y1) <= float(ey - 1) - my;
   }
   friend glm::vec4 sample_level(const TextureLevel& level, Wrap wrap_s, Wrap wrap_t, glm::vec2 uv);
 
@@ -139,7 +174,8 @@ inline void wrap_pair(int i, int n, Wrap w, int* a, int* b) {
 // Always inlined: GCC otherwise keeps it a call per texel (9 % more instructions
 // in `lumitex_bench kernel` at 50 texels/m, counted by callgrind).
 template <bool kInside>
-[[gnu::always_inline]] inline TextureSampler::Lanes TextureSampler::bilinear(const Level& lv, glm::vec2 uv) {
+[[gnu::always_inline]] inline TextureSampler::Lanes TextureSampler::bilinear(const Level& lv, glm::vec2 uv,
+                                                                            ptrdiff_t shift) {
   using namespace texture_detail;
   // Texel centres sit at (i + 0.5) / n. Repeat modes are periodic, so far-away
   // coordinates are brought near the texture first (keeps float precision and
@@ -152,19 +188,25 @@ template <bool kInside>
   float x = u * float(lv.width) - 0.5f, y = v * float(lv.height) - 0.5f;
   int x0 = kInside ? int(x) : ifloor(x), y0 = kInside ? int(y) : ifloor(y);  // inside: x, y >= 1
   float tx = x - float(x0), ty = y - float(y0);
-  int xa = x0, xb = x0 + 1, ya = y0, yb = y0 + 1;
-  if (!kInside) {
-    wrap_pair(x0, lv.width, lv.wrap_s, &xa, &xb);
-    wrap_pair(y0, lv.height, lv.wrap_t, &ya, &yb);
-  }
-  const glm::vec4* row_a = lv.texels + size_t(ya) * lv.width;
-  const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
   static_assert(sizeof(glm::vec4) == sizeof(Lanes));
   Lanes aa, ab, ba, bb;
-  std::memcpy(&aa, row_a + xa, sizeof aa);
-  std::memcpy(&ab, row_a + xb, sizeof ab);
-  std::memcpy(&ba, row_b + xa, sizeof ba);
-  std::memcpy(&bb, row_b + xb, sizeof bb);
+  if (kInside) {  // the copy's taps (x0, y0) to (x0 + 1, y0 + 1), less its offset
+    const glm::vec4* p = lv.texels + (ptrdiff_t(y0) * lv.width + x0 - shift);
+    std::memcpy(&aa, p, sizeof aa);
+    std::memcpy(&ab, p + 1, sizeof ab);
+    std::memcpy(&ba, p + lv.width, sizeof ba);
+    std::memcpy(&bb, p + lv.width + 1, sizeof bb);
+  } else {
+    int xa, xb, ya, yb;
+    wrap_pair(x0, lv.width, lv.wrap_s, &xa, &xb);
+    wrap_pair(y0, lv.height, lv.wrap_t, &ya, &yb);
+    const glm::vec4* row_a = lv.texels + size_t(ya) * lv.width;
+    const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
+    std::memcpy(&aa, row_a + xa, sizeof aa);
+    std::memcpy(&ab, row_a + xb, sizeof ab);
+    std::memcpy(&ba, row_b + xa, sizeof ba);
+    std::memcpy(&bb, row_b + xb, sizeof bb);
+  }
   const Lanes top = aa + (ab - aa) * tx;
   const Lanes bottom = ba + (bb - ba) * tx;
   return top + (bottom - top) * ty;

@@ -192,33 +192,69 @@ TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
   }
 }
 
-// The bake's span path: where inside(from, to) holds, every uv stepped from
-// `from` as the bake steps it samples the same floats with no wrap as with it,
-// for each wrap mode, one level or two; a span that crosses an edge is not inside.
-TEST(Texture, TapsInsideEveryLevelNeedNoWrap) {
-  Texture t = test_texture(37, 20);
-  int spans_inside = 0;
+// The bake's span path: a span's uvs stepped as the bake steps them, in runs
+// that inside_run gives (then read without a wrap, in the copy it names) and
+// texels between them read with the wrap, sample the same floats as with the
+// wrap everywhere, for each wrap mode, one level or two, uvs from -0.6 to 3.
+// A run never leaves one copy of the texture; every texel whose taps lie two
+// texels inside one copy in each level it reads is in a run, in the copies at
+// u or v >= 1 too where the texture repeats, and never there where it does not.
+TEST(Texture, RunsInsideOneCopyReadTheWrappedTaps) {
+  Texture t = test_texture(45, 40);
   for (Wrap w : {Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat})
     for (float lod : {0.0f, 0.4f, 1.7f}) {
+      SCOPED_TRACE(std::to_string(int(w)) + " lod " + std::to_string(lod));
       t.wrap_s = t.wrap_t = w;
       const TextureSampler s(t, lod);
-      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.07f, 0.0f}, 11));   // to u = 1.2
-      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.0f, -0.06f}, 11));  // to v = -0.1
-      EXPECT_FALSE(s.inside({0.5f, 0.5f}, {0.0f, 0.0f}, 1 << 26));  // no margin is left for so many steps
-      for (int k = 0; k < 200; ++k) {
-        const glm::vec2 from(0.05f + 0.9f * float(k % 17) / 17.0f, 0.1f + 0.8f * float(k % 13) / 13.0f);
-        const glm::vec2 step(0.0013f * float(k % 5) - 0.002f, 0.0007f * float(k % 3) - 0.0004f);
+      // The levels it reads: lod's and, between two, the next.
+      std::vector<const TextureLevel*> read = {&t.levels[size_t(lod)]};
+      if (lod != float(int(lod))) read.push_back(&t.levels[size_t(lod) + 1]);
+      auto deep = [&](glm::vec2 uv) {
+        if (!(uv.x >= 0 && uv.y >= 0)) return false;
+        const int kx = int(uv.x), ky = int(uv.y);
+        if ((kx && w != Wrap::Repeat) || (ky && w != Wrap::Repeat)) return false;
+        for (const TextureLevel* l : read) {
+          const float x = uv.x * float(l->width) - 0.5f, y = uv.y * float(l->height) - 0.5f;
+          if (!(x >= float(kx * l->width + 2) && x <= float((kx + 1) * l->width - 3) && y >= float(ky * l->height + 2) &&
+                y <= float((ky + 1) * l->height - 3)))
+            return false;
+        }
+        return true;
+      };
+      TextureSampler::Tile tile;
+      const int first = s.inside_run({0.5f, 0.5f}, {0.07f, 0.0f}, 11, &tile);  // to u = 1.2
+      EXPECT_TRUE(first >= 5 && first <= 7) << first;                           // the run stops before u = 1
+      EXPECT_EQ(s.inside_run({0.5f, 0.5f}, {0.0f, 0.0f}, 1 << 26, &tile), 0);  // no margin is left for so many steps
+      EXPECT_EQ(s.inside_run({-0.2f, 0.5f}, {0.01f, 0.0f}, 5, &tile), 0);      // below 0
+      EXPECT_EQ(s.inside_run({1.3f, 0.5f}, {0.01f, 0.0f}, 5, &tile), w == Wrap::Repeat ? 5 : 0);
+      uint64_t deep_texels = 0, in_copies = 0;
+      for (int k = 0; k < 300; ++k) {
+        glm::vec2 uv(-0.6f + 3.6f * float(k % 17) / 17.0f, -0.5f + 3.5f * float(k % 13) / 13.0f);
+        const glm::vec2 step(0.0131f * float(k % 5) - 0.02f, 0.0071f * float(k % 3) - 0.004f);
         const int n = 20 + k % 60;
-        if (!s.inside(from, step, n)) continue;
-        ++spans_inside;
-        glm::vec2 uv = from;
-        for (int i = 0; i < n; ++i, uv += step) {
-          const glm::vec4 a = s(uv), b = s.inside(uv);
-          ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "uv " << uv.x << ", " << uv.y << " lod " << lod;
+        for (int i = 0; i < n;) {
+          const int run = s.inside_run(uv, step, n - i, &tile);
+          ASSERT_LE(run, n - i);
+          if (run == 0) {
+            ASSERT_FALSE(deep(uv)) << "uv " << uv.x << ", " << uv.y;
+            ++i, uv += step;
+            continue;
+          }
+          const int kx = int(uv.x), ky = int(uv.y);
+          if (kx || ky) in_copies += run;
+          for (const int stop = i + run; i < stop; ++i, uv += step) {
+            ASSERT_EQ(int(uv.x), kx);  // one copy throughout
+            ASSERT_EQ(int(uv.y), ky);
+            deep_texels += deep(uv);
+            const TextureSampler::Lanes a = s.lanes(uv), b = s.inside(uv, tile);
+            ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "uv " << uv.x << ", " << uv.y;
+          }
         }
       }
+      EXPECT_GT(deep_texels, 300u);
+      if (w == Wrap::Repeat) EXPECT_GT(in_copies, 300u);
+      else EXPECT_EQ(in_copies, 0u);
     }
-  EXPECT_GT(spans_inside, 500);
 }
 
 TEST(Charts, AdjacencyIsEveryOtherTriangleOnAnEdge) {
