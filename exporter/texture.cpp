@@ -28,7 +28,7 @@ int TextureSampler::shorter_run(int kx, int ky, glm::vec2 from, glm::vec2 step, 
   // Along each axis of each level, the steps from the first tap coordinate to
   // the margin at the end the run moves towards (the margin taken for the
   // whole count: it only shrinks with n). Rounding may make that one too
-  // many, so the result is checked, and one fewer tried.
+  // many, so the result is checked, and one fewer tried, then one.
   double n = count;
   auto axis = [&](double x0, double dx, double lo, double hi, double m) {
     if (!(x0 >= lo + m && x0 <= hi - m)) n = 0;
@@ -38,14 +38,12 @@ int TextureSampler::shorter_run(int kx, int ky, glm::vec2 from, glm::vec2 step, 
   for (const Level* lv : {&a_, &b_}) {
     if (lv == &b_ && !two_) break;
     const double w = lv->width, h = lv->height, cx = double(kx) * w, cy = double(ky) * h;
-    axis(from.x * float(lv->width) - 0.5f, double(step.x) * w, cx, cx + w - 1.0,
-         1.0 + double(count + 2) * (cx + w) * 0x1p-24);
-    axis(from.y * float(lv->height) - 0.5f, double(step.y) * h, cy, cy + h - 1.0,
-         1.0 + double(count + 2) * (cy + h) * 0x1p-24);
+    axis(from.x * float(lv->width) - 0.5f, double(step.x) * w, cx, cx + w - 1.0, double(count + 8) * (cx + w) * 0x1p-23);
+    axis(from.y * float(lv->height) - 0.5f, double(step.y) * h, cy, cy + h - 1.0, double(count + 8) * (cy + h) * 0x1p-23);
   }
   for (int k = int(n); k >= std::max(1, int(n) - 1); --k)
     if (inside(kx, ky, from, step, k)) return k;
-  return 0;
+  return n >= 1 && inside(kx, ky, from, step, 1) ? 1 : 0;
 }
 
 glm::vec4 sample_level(const TextureLevel& lv, Wrap ws, Wrap wt, glm::vec2 uv) {

@@ -102,21 +102,21 @@ private:
   // is not: worked out along each axis of each level, then checked (texture.cpp).
   int shorter_run(int kx, int ky, glm::vec2 from, glm::vec2 step, int count) const;
   // x = u w - 0.5 (the tap coordinate bilinear() works out) within
-  // [kx w, kx w + w - 1) by a margin at both ends of the segment, and the same
-  // for v. The steps are monotonic, so the uvs between stay between the ends
-  // but for the rounding of the n additions and of `to`: each below u 2^-24
-  // for u below kx + 1, so below (n + 2) (kx + 1) w 2^-24 texels together. The
-  // margin is a texel more than that.
+  // [kx w, kx w + w - 1), so that floor(x) and floor(x) + 1 are taps of the
+  // copy, by a margin at both ends of the segment, and the same for v. The
+  // steps are monotonic, so the uvs between stay between the ends but for the
+  // rounding of the n additions and of `to`: each below u 2^-24 for u below
+  // kx + 1, so below (n + 2) (kx + 1) w 2^-24 texels together, and x's own two
+  // roundings, each below half an ulp of (kx + 1) w. The margin is twice that,
+  // and the bounds are compared in doubles, exactly.
   static bool inside(const Level& lv, int kx, int ky, glm::vec2 from, glm::vec2 to, int n) {
-    // In floats: below 2^20, the copy's bounds are exact, and the margin's
-    // rounding is far below its own size.
     const int64_t ex = int64_t(kx + 1) * lv.width, ey = int64_t(ky + 1) * lv.height;  // the copy's far ends, in texels
     if (ex > kMaxCopyTexels || ey > kMaxCopyTexels) return false;
-    const float mx = 1.0f + float(n + 2) * float(ex) * 0x1p-24f, my = 1.0f + float(n + 2) * float(ey) * 0x1p-24f;
+    const double mx = double(n + 8) * double(ex) * 0x1p-23, my = double(n + 8) * double(ey) * 0x1p-23;
     const float x0 = from.x * float(lv.width) - 0.5f, x1 = to.x * float(lv.width) - 0.5f;
     const float y0 = from.y * float(lv.height) - 0.5f, y1 = to.y * float(lv.height) - 0.5f;
-    return std::min(x0, x1) >= float(ex - lv.width) + mx && std::max(x0, x1) <= float(ex - 1) - mx &&
-           std::min(y0, y1) >= float(ey - lv.height) + my && std::max(y0, y1) <= float(ey - 1) - my;
+    return double(std::min(x0, x1)) >= double(ex - lv.width) + mx && double(std::max(x0, x1)) < double(ex - 1) - mx &&
+           double(std::min(y0, y1)) >= double(ey - lv.height) + my && double(std::max(y0, y1)) < double(ey - 1) - my;
   }
   friend glm::vec4 sample_level(const TextureLevel& level, Wrap wrap_s, Wrap wrap_t, glm::vec2 uv);
 

@@ -196,8 +196,8 @@ TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
 // that inside_run gives (then read without a wrap, in the copy it names) and
 // texels between them read with the wrap, sample the same floats as with the
 // wrap everywhere, for each wrap mode, one level or two, uvs from -0.6 to 3.
-// A run never leaves one copy of the texture; every texel whose taps lie two
-// texels inside one copy in each level it reads is in a run, in the copies at
+// A run never leaves one copy of the texture; every texel whose taps lie a
+// hundredth of a texel inside one copy in each level it reads is in a run, in the copies at
 // u or v >= 1 too where the texture repeats, and never there where it does not.
 TEST(Texture, RunsInsideOneCopyReadTheWrappedTaps) {
   Texture t = test_texture(45, 40);
@@ -215,8 +215,8 @@ TEST(Texture, RunsInsideOneCopyReadTheWrappedTaps) {
         if ((kx && w != Wrap::Repeat) || (ky && w != Wrap::Repeat)) return false;
         for (const TextureLevel* l : read) {
           const float x = uv.x * float(l->width) - 0.5f, y = uv.y * float(l->height) - 0.5f;
-          if (!(x >= float(kx * l->width + 2) && x <= float((kx + 1) * l->width - 3) && y >= float(ky * l->height + 2) &&
-                y <= float((ky + 1) * l->height - 3)))
+          if (!(x >= float(kx * l->width) + 0.01f && x <= float((kx + 1) * l->width - 1) - 0.01f &&
+                y >= float(ky * l->height) + 0.01f && y <= float((ky + 1) * l->height - 1) - 0.01f))
             return false;
         }
         return true;
