@@ -186,7 +186,7 @@ template <bool kInside>
   if (!kInside && !(std::fabs(v) < 1e4f))
     v = lv.wrap_t == Wrap::ClampToEdge ? std::clamp(v, -1.0f, 2.0f) : v - 2.0f * std::floor(0.5f * v);
   float x = u * float(lv.width) - 0.5f, y = v * float(lv.height) - 0.5f;
-  int x0 = kInside ? int(x) : ifloor(x), y0 = kInside ? int(y) : ifloor(y);  // inside: x, y >= 1
+  int x0 = kInside ? int(x) : ifloor(x), y0 = kInside ? int(y) : ifloor(y);  // inside: x, y >= 0
   float tx = x - float(x0), ty = y - float(y0);
   static_assert(sizeof(glm::vec4) == sizeof(Lanes));
   Lanes aa, ab, ba, bb;
