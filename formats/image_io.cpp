@@ -140,16 +140,35 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
       return lv;
     }
     // Level r straight from bands of 2^r rows: never the full-size floats.
+    // The band's first halving is taken from the samples as they are read
+    // (halve_level's sum, in its order, of the four texels), the rest by
+    // halve_level: the same floats as the whole image's chain.
     finish(px.width >> r, px.height >> r);
     TextureLevel band;
-    band.width = px.width;
-    band.height = 1 << r;
+    band.width = px.width / 2;
+    band.height = 1 << (r - 1);
     band.texels.resize(size_t(band.width) * band.height);
+    const size_t sw = size_t(px.width);
     for (int y = 0; y < lv.height; ++y) {
-      const size_t first = size_t(y) * band.texels.size();
-      for (size_t i = 0; i < band.texels.size(); ++i) band.texels[i] = texel(first + i);
+      for (int j = 0; j < band.height; ++j) {
+        const size_t top = (size_t(y) * (size_t(1) << r) + 2 * size_t(j)) * sw;
+        glm::vec4* out = &band.texels[size_t(j) * band.width];
+        for (size_t x = 0; x < size_t(band.width); ++x) {
+          const size_t i = top + 2 * x;
+          glm::vec4 sum(0.0f);
+          sum += texel(i);
+          sum += texel(i + 1);
+          sum += texel(i + sw);
+          sum += texel(i + sw + 1);
+          out[x] = sum / 4.0f;
+        }
+      }
+      if (r == 1) {
+        std::copy(band.texels.begin(), band.texels.end(), lv.texels.begin() + size_t(y) * lv.width);
+        continue;
+      }
       TextureLevel row = halve_level(band);
-      for (int k = 1; k < r; ++k) row = halve_level(row);
+      for (int k = 2; k < r; ++k) row = halve_level(row);
       std::copy(row.texels.begin(), row.texels.end(), lv.texels.begin() + size_t(y) * lv.width);
     }
     return lv;
