@@ -327,7 +327,7 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
               for (const int stop = i + n; i < stop; ++i, uv += uv_step, a += a_step) {
                 if (state[i] == kOwned) { ++overlapping; continue; }
                 state[i] = kOwned;
-                store_non_negative(tex.inside(uv, tile) * a + self, &row[i]);
+                store_non_negative(tex.lanes_in(uv, tile) * a + self, &row[i]);
               }
             } else {
               if (state[i] == kOwned) ++overlapping;

@@ -17,18 +17,14 @@ TextureLevel halve_level(const TextureLevel& src) {
   dst.width = std::max(1, src.width / 2);
   dst.height = std::max(1, src.height / 2);
   dst.texels.resize(size_t(dst.width) * dst.height);
-  // Box filter over the 2x2 (or 2x1 / 1x2, odd edges folded in) source block.
+  // Box filter over the 2x2 source block (at an odd edge, the last column or
+  // row counted twice).
   for (int y = 0; y < dst.height; ++y)
     for (int x = 0; x < dst.width; ++x) {
-      glm::vec4 sum(0.0f);
-      int n = 0;
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx) {
-          int sx = std::min(src.width - 1, 2 * x + dx), sy = std::min(src.height - 1, 2 * y + dy);
-          sum += src.texels[size_t(sy) * src.width + sx];
-          ++n;
-        }
-      dst.texels[size_t(y) * dst.width + x] = sum / float(n);
+      const int x0 = std::min(src.width - 1, 2 * x), x1 = std::min(src.width - 1, 2 * x + 1);
+      const int y0 = std::min(src.height - 1, 2 * y), y1 = std::min(src.height - 1, 2 * y + 1);
+      auto at = [&](int sx, int sy) -> const glm::vec4& { return src.texels[size_t(sy) * src.width + sx]; };
+      dst.texels[size_t(y) * dst.width + x] = box_average(at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1));
     }
   return dst;
 }

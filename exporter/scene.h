@@ -42,6 +42,17 @@ void build_mips(Texture& texture);
 // band of 2^k rows halved k times gives that row of level k, the same floats
 // (decode_image builds a PNG's first kept level that way).
 TextureLevel halve_level(const TextureLevel& level);
+// One texel of halve_level: the box filter's sum of a 2x2 block (top left, top
+// right, bottom left, bottom right, in that order) over 4. Whatever halves a
+// level (decode_image's bands too) goes through this, so the floats agree.
+inline glm::vec4 box_average(const glm::vec4& a, const glm::vec4& b, const glm::vec4& c, const glm::vec4& d) {
+  glm::vec4 sum(0.0f);
+  sum += a;
+  sum += b;
+  sum += c;
+  sum += d;
+  return sum / 4.0f;
+}
 
 // Frees the levels finer than source level `level` (at most the coarsest).
 void drop_finer_levels(Texture& texture, int level);

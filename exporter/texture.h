@@ -37,7 +37,7 @@ public:
   // step, in floats, as the bake steps them) that read taps inside one copy of
   // the texture in every level: the texture itself (uv in [0, 1)), or, along an
   // axis that repeats, the copy at a whole offset k >= 0 (uv in [k, k + 1): a
-  // texture tiled across a face). For each of them inside(uv, *tile) gives the
+  // texture tiled across a face). For each of them lanes_in(uv, *tile) gives the
   // same floats as lanes(uv), without a wrap. 0 when the first uv is not
   // inside a copy (near its edge, outside a clamped texture, or below 0).
   int inside_run(glm::vec2 from, glm::vec2 step, int count, Tile* tile) const {
@@ -48,12 +48,12 @@ public:
     if (n) *tile = {copy_offset(a_, kx, ky), two_ ? copy_offset(b_, kx, ky) : 0};
     return n;
   }
-  // The same four floats as lanes(uv) for a uv of a run that inside_run gave
-  // `tile` for, in the vector register they are computed in (for the bake's
-  // loops, which go on in lanes).
+  // The four floats of (*this)(uv), in the vector register they are computed
+  // in (for the bake's loops, which go on in lanes); lanes_in gives the same
+  // for a uv of a run that inside_run gave `tile` for, without the wrap.
   typedef float Lanes __attribute__((vector_size(16)));
   Lanes lanes(glm::vec2 uv) const { return sample_lanes<false>(uv, {}); }
-  Lanes inside(glm::vec2 uv, const Tile& tile) const { return sample_lanes<true>(uv, tile); }
+  Lanes lanes_in(glm::vec2 uv, const Tile& tile) const { return sample_lanes<true>(uv, tile); }
 
 private:
   struct Level {
@@ -109,10 +109,11 @@ private:
   // kx + 1, so below (n + 2) (kx + 1) w 2^-24 texels together, and x's own two
   // roundings, each below half an ulp of (kx + 1) w. The margin is twice that,
   // and the bounds are compared in doubles, exactly.
+  static double margin(int n, int64_t far_end) { return double(n + 8) * double(far_end) * 0x1p-23; }
   static bool inside(const Level& lv, int kx, int ky, glm::vec2 from, glm::vec2 to, int n) {
     const int64_t ex = int64_t(kx + 1) * lv.width, ey = int64_t(ky + 1) * lv.height;  // the copy's far ends, in texels
     if (ex > kMaxCopyTexels || ey > kMaxCopyTexels) return false;
-    const double mx = double(n + 8) * double(ex) * 0x1p-23, my = double(n + 8) * double(ey) * 0x1p-23;
+    const double mx = margin(n, ex), my = margin(n, ey);
     const float x0 = from.x * float(lv.width) - 0.5f, x1 = to.x * float(lv.width) - 0.5f;
     const float y0 = from.y * float(lv.height) - 0.5f, y1 = to.y * float(lv.height) - 0.5f;
     return double(std::min(x0, x1)) >= double(ex - lv.width) + mx && double(std::max(x0, x1)) < double(ex - 1) - mx &&

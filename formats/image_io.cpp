@@ -140,9 +140,9 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
       return lv;
     }
     // Level r straight from bands of 2^r rows: never the full-size floats.
-    // The band's first halving is taken from the samples as they are read
-    // (halve_level's sum, in its order, of the four texels), the rest by
-    // halve_level: the same floats as the whole image's chain.
+    // The band's first halving is taken from the samples as they are read,
+    // the rest by halve_level (both through box_average: the same floats as
+    // the whole image's chain).
     finish(px.width >> r, px.height >> r);
     TextureLevel band;
     band.width = px.width / 2;
@@ -155,21 +155,16 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
         glm::vec4* out = &band.texels[size_t(j) * band.width];
         for (size_t x = 0; x < size_t(band.width); ++x) {
           const size_t i = top + 2 * x;
-          glm::vec4 sum(0.0f);
-          sum += texel(i);
-          sum += texel(i + 1);
-          sum += texel(i + sw);
-          sum += texel(i + sw + 1);
-          out[x] = sum / 4.0f;
+          out[x] = box_average(texel(i), texel(i + 1), texel(i + sw), texel(i + sw + 1));
         }
       }
-      if (r == 1) {
-        std::copy(band.texels.begin(), band.texels.end(), lv.texels.begin() + size_t(y) * lv.width);
-        continue;
+      const TextureLevel* row = &band;
+      TextureLevel halved;
+      for (int k = 1; k < r; ++k) {
+        halved = halve_level(*row);
+        row = &halved;
       }
-      TextureLevel row = halve_level(band);
-      for (int k = 2; k < r; ++k) row = halve_level(row);
-      std::copy(row.texels.begin(), row.texels.end(), lv.texels.begin() + size_t(y) * lv.width);
+      std::copy(row->texels.begin(), row->texels.end(), lv.texels.begin() + size_t(y) * lv.width);
     }
     return lv;
   }

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -270,6 +271,20 @@ void unpaeth_two_rows(uint8_t* r0, uint8_t* r1, const uint8_t* prev, size_t n) {
   }
 }
 
+// f(k) with k the bytes per pixel as a constant (std::integral_constant), for
+// the Paeth loops' templates: 1, 2, 3, 4, 6 or 8.
+template <class F>
+void with_bpp(size_t bpp, F&& f) {
+  switch (bpp) {
+    case 1: f(std::integral_constant<size_t, 1>()); break;
+    case 2: f(std::integral_constant<size_t, 2>()); break;
+    case 3: f(std::integral_constant<size_t, 3>()); break;
+    case 4: f(std::integral_constant<size_t, 4>()); break;
+    case 6: f(std::integral_constant<size_t, 6>()); break;
+    default: f(std::integral_constant<size_t, 8>()); break;
+  }
+}
+
 // One row's filter undone in place (PNG 9.2-9.4); prev is the row above,
 // already unfiltered (zeros above the first).
 void unfilter_row(uint8_t type, uint8_t* r, const uint8_t* prev, size_t n, size_t bpp) {
@@ -285,14 +300,7 @@ void unfilter_row(uint8_t type, uint8_t* r, const uint8_t* prev, size_t n, size_
       for (size_t i = bpp; i < n; ++i) r[i] = uint8_t(r[i] + ((unsigned(r[i - bpp]) + prev[i]) >> 1));
       break;
     case 4:
-      switch (bpp) {
-        case 1: unpaeth_row<1>(r, prev, n); break;
-        case 2: unpaeth_row<2>(r, prev, n); break;
-        case 3: unpaeth_row<3>(r, prev, n); break;
-        case 4: unpaeth_row<4>(r, prev, n); break;
-        case 6: unpaeth_row<6>(r, prev, n); break;
-        default: unpaeth_row<8>(r, prev, n); break;
-      }
+      with_bpp(bpp, [&](auto k) { unpaeth_row<k()>(r, prev, n); });
       break;
     default:
       break;
@@ -301,14 +309,7 @@ void unfilter_row(uint8_t type, uint8_t* r, const uint8_t* prev, size_t n, size_
 
 // Two consecutive Paeth rows undone together (unpaeth_two_rows).
 void unpaeth_two(uint8_t* r0, uint8_t* r1, const uint8_t* prev, size_t n, size_t bpp) {
-  switch (bpp) {
-    case 1: unpaeth_two_rows<1>(r0, r1, prev, n); break;
-    case 2: unpaeth_two_rows<2>(r0, r1, prev, n); break;
-    case 3: unpaeth_two_rows<3>(r0, r1, prev, n); break;
-    case 4: unpaeth_two_rows<4>(r0, r1, prev, n); break;
-    case 6: unpaeth_two_rows<6>(r0, r1, prev, n); break;
-    default: unpaeth_two_rows<8>(r0, r1, prev, n); break;
-  }
+  with_bpp(bpp, [&](auto k) { unpaeth_two_rows<k()>(r0, r1, prev, n); });
 }
 
 struct DecompressorFree {

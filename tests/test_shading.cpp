@@ -246,7 +246,7 @@ TEST(Texture, RunsInsideOneCopyReadTheWrappedTaps) {
             ASSERT_EQ(int(uv.x), kx);  // one copy throughout
             ASSERT_EQ(int(uv.y), ky);
             deep_texels += deep(uv);
-            const TextureSampler::Lanes a = s.lanes(uv), b = s.inside(uv, tile);
+            const TextureSampler::Lanes a = s.lanes(uv), b = s.lanes_in(uv, tile);
             ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "uv " << uv.x << ", " << uv.y;
           }
         }
