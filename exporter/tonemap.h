@@ -79,7 +79,7 @@ struct ToneMapper {
 
 ToneMapper make_tone_mapper(const ToneMapSettings& settings, const SceneStats& stats);
 
-// Display-linear [0,1] to sRGB-encoded 8 bits, with an 8x8 ordered dither keyed by
+// Display-linear [0,1] to sRGB-encoded 8 bits, with a 4x4 ordered dither keyed by
 // the atlas pixel, so banding breaks up and output stays deterministic. 0 maps to
 // 0 and anything >= 1 to 255 exactly.
 class SrgbEncoder {
@@ -106,12 +106,13 @@ public:
 
 private:
   static constexpr int kLutSize = 4096;
-  // Bayer 8x8 thresholds b; a pixel's dither offset is (b + 0.5) / 64.
-  static constexpr uint8_t kBayer8[64] = {
-      0,  32, 8,  40, 2,  34, 10, 42, 48, 16, 56, 24, 50, 18, 58, 26, 12, 44, 4,  36, 14, 46,
-      6,  38, 60, 28, 52, 20, 62, 30, 54, 22, 3,  35, 11, 43, 1,  33, 9,  41, 51, 19, 59, 27,
-      49, 17, 57, 25, 15, 47, 7,  39, 13, 45, 5,  37, 63, 31, 55, 23, 61, 29, 53, 21};
-  static float threshold(int px, int py) { return (kBayer8[(py & 7) * 8 + (px & 7)] + 0.5f) / 64.0f; }
+  // Bayer 4x4 thresholds b; a pixel's dither offset is (b + 0.5) / 16. A
+  // period of 4 puts an atlas's repeats 4 texels left and 4 rows up, both
+  // within deflate's 32 KB window at 2048 texels a row (8 rows up is not), so
+  // smooth light compresses 20 % smaller than under an 8x8 dither; 16
+  // thresholds still split a level in sixteenths (docs/BENCHMARKS.md).
+  static constexpr uint8_t kBayer4[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
+  static float threshold(int px, int py) { return (kBayer4[(py & 3) * 4 + (px & 3)] + 0.5f) / 16.0f; }
   static uint8_t encode_dithered(const float* lut, float c, float d) {
     if (!(c > 0.0f)) return 0;
     if (c >= 1.0f) return 255;

@@ -1,6 +1,6 @@
 // PNG in and out without OpenImageIO. Writing: lumitex's own chunk writer
 // around libdeflate (Debian's libdeflate-dev), every row unfiltered (type 0:
-// the 8x8 ordered dither of smooth light repeats, and deflate's matches find
+// the 4x4 ordered dither of smooth light repeats, and deflate's matches find
 // it) or every row Paeth-filtered (type 4: texture detail and noise), whichever
 // compresses a sample of the rows smaller; docs/BENCHMARKS.md, "PNG".
 // Reading: lumitex's own reader around libdeflate for non-interlaced 8- and

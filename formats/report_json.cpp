@@ -93,7 +93,7 @@ std::string report_to_json(const BakedScene& b, const ExportSettings& st, const 
                              tone["scale_per_nit"] = t.scale; break;
     case ToneOperator::Linear: case ToneOperator::Aces: tone["exposure_per_nit"] = t.scale; tone["scale_per_nit"] = t.scale; break;
   }
-  tone["output"] = "display-linear, sRGB transfer curve, 8 bits, 8x8 ordered dither";
+  tone["output"] = "display-linear, sRGB transfer curve, 8 bits, 4x4 ordered dither";
   j["tone_mapping"] = tone;
   if (b.mapping.false_color) {
     ordered_json bands = ordered_json::array();

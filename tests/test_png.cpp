@@ -336,14 +336,11 @@ TEST(Png, HigherLevelsAreSmallerAndBadArgumentsAreRefused) {
 // Paeth-filtered. The chosen filter is the one that is smaller on the
 // whole image, on every row, and the output is then that filter's, byte for
 // byte; level 0 stores rows unfiltered.
-// The 8x8 ordered dither of smooth light (what an untextured atlas holds),
+// The 4x4 ordered dither of smooth light (what an untextured atlas holds),
 // and a smooth texture with sensor-like noise; columns from `textured_from`
 // on are textured in the first (so 0 makes it the second).
 std::vector<uint8_t> filter_test_image(int w, int h, int textured_from) {
-  static const int kBayer[8][8] = {{0, 32, 8, 40, 2, 34, 10, 42},  {48, 16, 56, 24, 50, 18, 58, 26},
-                                   {12, 44, 4, 36, 14, 46, 6, 38},  {60, 28, 52, 20, 62, 30, 54, 22},
-                                   {3, 35, 11, 43, 1, 33, 9, 41},   {51, 19, 59, 27, 49, 17, 57, 25},
-                                   {15, 47, 7, 39, 13, 45, 5, 37},  {63, 31, 55, 23, 61, 29, 53, 21}};
+  static const int kBayer[4][4] = {{0, 8, 2, 10}, {12, 4, 14, 6}, {3, 11, 1, 9}, {15, 7, 13, 5}};
   std::vector<uint8_t> px(size_t(w) * h * 3);
   std::mt19937 rng(5);
   for (int y = 0; y < h; ++y)
@@ -352,7 +349,7 @@ std::vector<uint8_t> filter_test_image(int w, int h, int textured_from) {
         const double light = 80.0 + 6.0 * std::sin(x / 150.0 + c) + 4.0 * std::cos(y / 120.0);
         const double tex = 128.0 + 90.0 * std::sin(x / 23.0 + c) * std::cos(y / 31.0) + double(rng() % 5);
         px[(size_t(y) * w + x) * 3 + c] = x >= textured_from ? uint8_t(std::lround(tex))
-                                                             : uint8_t(std::floor(light + (kBayer[y & 7][x & 7] + 0.5) / 64.0));
+                                                             : uint8_t(std::floor(light + (kBayer[y & 3][x & 3] + 0.5) / 16.0));
       }
   return px;
 }

@@ -120,13 +120,20 @@ TEST(Srgb, EncoderEndsAndAverage) {
       EXPECT_EQ(enc.encode(1.0f, x, y), 255);
       EXPECT_EQ(enc.encode(7.0f, x, y), 255);
     }
-  // Over an 8x8 block the dither averages to the exact encoded value.
+  // Over a 4x4 block the dither averages to the exact encoded value.
   for (float v : {0.001f, 0.01f, 0.18f, 0.5f, 0.9f}) {
     double sum = 0;
-    for (int y = 0; y < 8; ++y)
-      for (int x = 0; x < 8; ++x) sum += enc.encode(v, x, y);
-    EXPECT_NEAR(sum / 64.0, 255.0 * SrgbEncoder::srgb_from_linear(v), 0.05) << v;
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 4; ++x) sum += enc.encode(v, x, y);
+    EXPECT_NEAR(sum / 16.0, 255.0 * SrgbEncoder::srgb_from_linear(v), 1.0 / 32.0 + 0.005) << v;  // half a sixteenth
   }
   EXPECT_NEAR(SrgbEncoder::linear_from_srgb(SrgbEncoder::srgb_from_linear(0.3f)), 0.3f, 1e-6);
-  EXPECT_EQ(enc.encode(0.5f, 3, 5), enc.encode(0.5f, 11, 13));  // keyed by pixel, period 8
+  // Keyed by pixel, with a period of 4 texels across and 4 rows down.
+  for (int k = 1; k < 200; ++k)
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 4; ++x) {
+        const float v = k / 200.0f;
+        EXPECT_EQ(enc.encode(v, x, y), enc.encode(v, x + 4, y)) << v;
+        EXPECT_EQ(enc.encode(v, x, y), enc.encode(v, x + 12, y + 4)) << v;
+      }
 }

@@ -52,7 +52,7 @@ def erode(mask, r):
 
 def box_filter(img, r=2):
     """Mean over (2r+1)^2 pixels: the reference's path-tracing noise (and the
-    8x8 dither) averages out, what the eye sees as brightness stays."""
+    4x4 dither) averages out, what the eye sees as brightness stays."""
     pad = np.pad(img, ((r, r), (r, r), (0, 0)), mode="edge")
     c = pad.cumsum(axis=0).cumsum(axis=1)
     c = np.pad(c, ((1, 0), (1, 0), (0, 0)))
