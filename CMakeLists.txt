@@ -84,6 +84,7 @@ add_library(lumitex_formats STATIC
   formats/gltf_prescan.cpp
   formats/image_io.cpp
   formats/png_codec.cpp
+  formats/deflate.cpp
   formats/jpeg_codec.cpp
   formats/report_json.cpp
   formats/false_color_table.cpp

@@ -101,6 +101,7 @@ public:
     rgb[1] = encode_dithered(table, linear.g, d);
     rgb[2] = encode_dithered(table, linear.b, d);
   }
+  static constexpr int kDitherPeriod = 4;  // texels across and rows down
   static float srgb_from_linear(float linear);  // exact curve, for tests and the LUT
   static float linear_from_srgb(float encoded);
 
@@ -112,7 +113,7 @@ private:
   // smooth light compresses 20 % smaller than under an 8x8 dither; 16
   // thresholds still split a level in sixteenths (docs/BENCHMARKS.md).
   static constexpr uint8_t kBayer4[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
-  static float threshold(int px, int py) { return (kBayer4[(py & 3) * 4 + (px & 3)] + 0.5f) / 16.0f; }
+  static float threshold(int px, int py) { return (kBayer4[(py & 3) * kDitherPeriod + (px & 3)] + 0.5f) / 16.0f; }
   static uint8_t encode_dithered(const float* lut, float c, float d) {
     if (!(c > 0.0f)) return 0;
     if (c >= 1.0f) return 255;

@@ -31,9 +31,15 @@ StatusOr<TextureLevel> decode_image(const std::string& name, const std::vector<u
 // or a header that does not parse (decoding then says why).
 bool encoded_image_size(const std::vector<uint8_t>& bytes, int* width, int* height);
 
-// libdeflate's levels; docs/BENCHMARKS.md, "PNG", has the measurements.
+// Levels 0..12, as libdeflate's: 0 stores the rows. Unfiltered rows at 1..9
+// go through lumitex's hinted encoder (formats/deflate.h), whose hash chains
+// get deeper with the level; at 10..12 through libdeflate's near-optimal
+// parse. docs/BENCHMARKS.md, "PNG", has the measurements.
 constexpr int kPngMaxLevel = 12;
-constexpr int kPngDefaultLevel = 7;  // the first level whose dithered atlases are no larger than zlib level 6's
+constexpr int kPngHintedMaxLevel = 9;
+constexpr int kPngDefaultLevel = 7;
+// The hinted encoder's hash-chain depth for unfiltered rows at a level 1..9.
+int png_chain_depth(int level);
 // The rows' filter: one for the whole image. Unfiltered rows keep the ordered
 // dither's repeats for deflate's matches; Paeth rows turn texture detail and
 // noise into small residuals. kChoose compresses a sample of rows both ways.

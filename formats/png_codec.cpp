@@ -20,6 +20,8 @@
 #include <utility>
 #include <vector>
 
+#include "exporter/tonemap.h"
+#include "formats/deflate.h"
 #include "formats/image_io.h"
 
 namespace lumitex {
@@ -48,14 +50,38 @@ void chunk(std::vector<uint8_t>& o, const char* type, const uint8_t* data, size_
 struct CompressorFree {
   void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
 };
-using Compressor = std::unique_ptr<libdeflate_compressor, CompressorFree>;
 
-// A zlib stream of `raw`, or an empty vector if libdeflate failed.
-std::vector<uint8_t> compress(libdeflate_compressor* c, const std::vector<uint8_t>& raw) {
-  std::vector<uint8_t> z(libdeflate_zlib_compress_bound(c, raw.size()));
-  z.resize(libdeflate_zlib_compress(c, raw.data(), raw.size(), z.data(), z.size()));
-  return z;
-}
+// Rows filtered one way, compressed at one level: unfiltered rows at levels
+// 1-9 by the hinted encoder (formats/deflate.h) with the dither's distances,
+// the rest by libdeflate (level 0 stores; 10-12 its near-optimal parse).
+class RowCompressor {
+public:
+  RowCompressor(PngFilter filter, int level, size_t row, int bpp) {
+    if (filter == PngFilter::kNone && level >= 1 && level <= kPngHintedMaxLevel) {
+      hinted_ = true;
+      hints_.chain_depth = png_chain_depth(level);
+      // A pixel and the dither's period left, and the rows above up to the
+      // window, the dither's period of rows a period to either side too.
+      const uint32_t b = uint32_t(bpp), s = uint32_t(row + 1), k = uint32_t(SrgbEncoder::kDitherPeriod);
+      hints_.distances = {b, 2 * b, k * b, s, 2 * s, 3 * s, k * s, k * s - k * b, k * s + k * b, 5 * s};
+    } else {
+      deflate_.reset(libdeflate_alloc_compressor(filter == PngFilter::kPaeth ? png_paeth_level(level) : level));
+    }
+  }
+  bool ok() const { return hinted_ || deflate_; }
+  // A zlib stream of `raw`, or an empty vector if compression failed.
+  std::vector<uint8_t> compress(const std::vector<uint8_t>& raw) const {
+    if (hinted_) return zlib_compress_hinted(raw.data(), raw.size(), hints_);
+    std::vector<uint8_t> z(libdeflate_zlib_compress_bound(deflate_.get(), raw.size()));
+    z.resize(libdeflate_zlib_compress(deflate_.get(), raw.data(), raw.size(), z.data(), z.size()));
+    return z;
+  }
+
+private:
+  bool hinted_ = false;
+  DeflateOptions hints_;
+  std::unique_ptr<libdeflate_compressor, CompressorFree> deflate_;
+};
 
 // Row y of the image as PNG stores it: the filter-type byte, then the row
 // unfiltered or each byte minus its Paeth predictor from the byte `bpp` to
@@ -127,6 +153,11 @@ std::vector<std::pair<int, int>> sample_bands(int h) {
 }
 
 }  // namespace
+
+int png_chain_depth(int level) {
+  static const int kDepth[kPngHintedMaxLevel + 1] = {0, 1, 2, 4, 8, 12, 16, 32, 64, 128};
+  return kDepth[std::clamp(level, 0, kPngHintedMaxLevel)];
+}
 
 int png_paeth_level(int level) {
   if (level <= kPngDefaultLevel) return std::min(level, 1);
@@ -525,14 +556,14 @@ namespace {
 
 // kChoose's decision, with cn and cp the compressors of unfiltered and Paeth
 // rows. When the sample is the whole image, *z is the chosen stream.
-StatusOr<PngFilterChoice> choose_filter(libdeflate_compressor* cn, libdeflate_compressor* cp, int w, int h,
+StatusOr<PngFilterChoice> choose_filter(const RowCompressor& cn, const RowCompressor& cp, int w, int h,
                                         int channels, const uint8_t* px, std::vector<uint8_t>* z) {
   const size_t row = size_t(w) * channels;
   const std::vector<std::pair<int, int>> bands = sample_bands(h);
   PngFilterChoice choice;
   if (bands.size() == 1) {  // the sample is the image: keep the smaller
-    std::vector<uint8_t> zn = compress(cn, filter_rows(PngFilter::kNone, px, bands, row, channels));
-    std::vector<uint8_t> zp = compress(cp, filter_rows(PngFilter::kPaeth, px, bands, row, channels));
+    std::vector<uint8_t> zn = cn.compress(filter_rows(PngFilter::kNone, px, bands, row, channels));
+    std::vector<uint8_t> zp = cp.compress(filter_rows(PngFilter::kPaeth, px, bands, row, channels));
     if (zn.empty() || zp.empty()) return Status::error("PNG encode: compression failed");
     choice.filter = zp.size() < zn.size() ? PngFilter::kPaeth : PngFilter::kNone;
     choice.sample_rows = h;
@@ -550,8 +581,8 @@ StatusOr<PngFilterChoice> choose_filter(libdeflate_compressor* cn, libdeflate_co
   for (int half = 0; half < 2; ++half) {
     std::vector<std::pair<int, int>> part;
     for (size_t k = size_t(half); k < bands.size(); k += 2) part.push_back(bands[k]);
-    const size_t n = compress(cn, filter_rows(PngFilter::kNone, px, part, row, channels)).size();
-    const size_t p = compress(cp, filter_rows(PngFilter::kPaeth, px, part, row, channels)).size();
+    const size_t n = cn.compress(filter_rows(PngFilter::kNone, px, part, row, channels)).size();
+    const size_t p = cp.compress(filter_rows(PngFilter::kPaeth, px, part, row, channels)).size();
     if (n == 0 || p == 0) return Status::error("PNG encode: compression failed");
     sn += n;
     sp += p;
@@ -567,10 +598,11 @@ StatusOr<PngFilterChoice> choose_filter(libdeflate_compressor* cn, libdeflate_co
 StatusOr<PngFilterChoice> choose_png_filter(int w, int h, int channels, const uint8_t* px, int level) {
   if (w <= 0 || h <= 0 || channels < 1 || channels > 4 || level < 1 || level > kPngMaxLevel)
     return Status::error("PNG filter choice: bad image shape or level");
-  Compressor cn(libdeflate_alloc_compressor(level)), cp(libdeflate_alloc_compressor(png_paeth_level(level)));
-  if (!cn || !cp) return Status::error("PNG encode: out of memory for the compressor");
+  const size_t row = size_t(w) * channels;
+  const RowCompressor cn(PngFilter::kNone, level, row, channels), cp(PngFilter::kPaeth, level, row, channels);
+  if (!cn.ok() || !cp.ok()) return Status::error("PNG encode: out of memory for the compressor");
   std::vector<uint8_t> z;
-  return choose_filter(cn.get(), cp.get(), w, h, channels, px, &z);
+  return choose_filter(cn, cp, w, h, channels, px, &z);
 }
 
 StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint8_t* px, const PngOptions& o) {
@@ -582,25 +614,25 @@ StatusOr<std::vector<uint8_t>> encode_png(int w, int h, int channels, const uint
   const int level = o.compression_level;
   // Level 0 stores the rows: a filter would only cost time.
   PngFilter filter = level == 0 ? PngFilter::kNone : o.filter;
-  Compressor unfiltered, paeth;
-  auto compressor = [&](PngFilter f) {
-    Compressor& c = f == PngFilter::kPaeth ? paeth : unfiltered;
-    if (!c) c.reset(libdeflate_alloc_compressor(f == PngFilter::kPaeth ? png_paeth_level(level) : level));
-    return c.get();
+  std::unique_ptr<RowCompressor> unfiltered, paeth;
+  auto compressor = [&](PngFilter f) -> const RowCompressor& {
+    std::unique_ptr<RowCompressor>& c = f == PngFilter::kPaeth ? paeth : unfiltered;
+    if (!c) c = std::make_unique<RowCompressor>(f, level, row, channels);
+    return *c;
   };
   std::vector<uint8_t> z;  // the zlib stream of the filtered rows
   if (filter == PngFilter::kChoose) {
-    libdeflate_compressor* cn = compressor(PngFilter::kNone);
-    libdeflate_compressor* cp = compressor(PngFilter::kPaeth);
-    if (!cn || !cp) return Status::error("PNG encode: out of memory for the compressor");
+    const RowCompressor& cn = compressor(PngFilter::kNone);
+    const RowCompressor& cp = compressor(PngFilter::kPaeth);
+    if (!cn.ok() || !cp.ok()) return Status::error("PNG encode: out of memory for the compressor");
     StatusOr<PngFilterChoice> choice = choose_filter(cn, cp, w, h, channels, px, &z);
     if (!choice.ok()) return choice.status();
     filter = choice.value().filter;
   }
   if (z.empty()) {
-    libdeflate_compressor* c = compressor(filter);
-    if (!c) return Status::error("PNG encode: out of memory for the compressor");
-    z = compress(c, filter_rows(filter, px, {{0, h}}, row, channels));
+    const RowCompressor& c = compressor(filter);
+    if (!c.ok()) return Status::error("PNG encode: out of memory for the compressor");
+    z = c.compress(filter_rows(filter, px, {{0, h}}, row, channels));
     if (z.empty()) return Status::error("PNG encode: compression failed");
   }
   const size_t zn = z.size();

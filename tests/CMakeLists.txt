@@ -22,7 +22,8 @@ add_executable(lumitex_tests
   test_seams.cpp
   test_lightmap_scene.cpp
   test_simplify.cpp
-  test_png.cpp)
+  test_png.cpp
+  test_deflate.cpp)
 target_link_libraries(lumitex_tests PRIVATE lumitex_cli lumitex_formats draco::draco ZLIB::ZLIB nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main PkgConfig::OIIO ${CMAKE_DL_LIBS})
 target_compile_definitions(lumitex_tests PRIVATE
   LUMITEX_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LUMITEX_BINARY="$<TARGET_FILE:lumitex>" LUMITEX_EXTERN_DRACO="$<TARGET_FILE:extern_draco>")

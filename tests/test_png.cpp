@@ -394,7 +394,7 @@ TEST(Png, RowsAreFilteredTheWayThatCompressesSmaller) {
 TEST(Png, HalfTheSampleDecidesWhenItLeavesNoDoubt) {
   const int w = 256, h = 1024;
   for (auto [textured_from, filter, rows] : {std::tuple{0, PngFilter::kPaeth, 64}, std::tuple{160, PngFilter::kPaeth, 64},
-                                             std::tuple{192, PngFilter::kNone, 128}, std::tuple{256, PngFilter::kNone, 64}}) {
+                                             std::tuple{192, PngFilter::kPaeth, 128}, std::tuple{256, PngFilter::kNone, 64}}) {
     SCOPED_TRACE(textured_from);
     const std::vector<uint8_t> px = filter_test_image(w, h, textured_from);
     StatusOr<PngFilterChoice> c = choose_png_filter(w, h, 3, px.data(), kPngDefaultLevel);
@@ -409,7 +409,8 @@ TEST(Png, HalfTheSampleDecidesWhenItLeavesNoDoubt) {
       ASSERT_TRUE(png.ok());
       bytes[f == PngFilter::kPaeth] = png.value().size();
     }
-    const size_t chosen = bytes[filter == PngFilter::kPaeth], other = bytes[filter != PngFilter::kPaeth];
+    const bool paeth = c.value().filter == PngFilter::kPaeth;
+    const size_t chosen = bytes[paeth], other = bytes[!paeth];
     if (rows == 64) EXPECT_LT(chosen, other);
     else EXPECT_LT(double(chosen), 1.06 * double(other));
   }

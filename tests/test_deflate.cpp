@@ -1,0 +1,140 @@
+// lumitex's hinted deflate encoder (formats/deflate.h), read back by zlib's
+// inflater: every kind of block it writes, the Huffman lengths at their limit,
+// matches at the window's edge, and the hints' bytes on dithered rows.
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "formats/deflate.h"
+
+namespace lumitex {
+namespace {
+
+// What zlib's inflater makes of the stream (Adler-32 checked), or a message.
+std::string inflate_with_zlib(const std::vector<uint8_t>& z, size_t n, std::vector<uint8_t>* out) {
+  out->assign(n + 1, 0);
+  uLongf got = uLongf(out->size());
+  const int rc = uncompress(out->data(), &got, z.data(), uLong(z.size()));
+  if (rc != Z_OK) return "zlib uncompress returned " + std::to_string(rc);
+  out->resize(got);
+  return "";
+}
+
+void expect_round_trip(const std::vector<uint8_t>& in, const DeflateOptions& o, size_t* bytes = nullptr) {
+  const std::vector<uint8_t> z = zlib_compress_hinted(in.data(), in.size(), o);
+  std::vector<uint8_t> back;
+  EXPECT_EQ(inflate_with_zlib(z, in.size(), &back), "");
+  EXPECT_TRUE(back == in) << in.size() << " bytes in, " << back.size() << " out";
+  EXPECT_EQ(z, zlib_compress_hinted(in.data(), in.size(), o));  // deterministic
+  if (bytes) *bytes = z.size();
+}
+
+TEST(Deflate, EveryKindOfInputInflatesBackWithZlib) {
+  std::mt19937 rng(7);
+  DeflateOptions none;  // no hints, a chain of 16
+  DeflateOptions hinted;
+  hinted.distances = {3, 12, 300, 1200};
+  std::vector<std::vector<uint8_t>> inputs = {{}, {42}, {1, 2, 3}};
+  inputs.push_back(std::vector<uint8_t>(1 << 20, 0));  // one byte over and over: 258-byte matches at distance 1
+  std::vector<uint8_t> noise(200000);
+  for (uint8_t& b : noise) b = uint8_t(rng());
+  inputs.push_back(noise);
+  // A 40 KB block repeated: its matches lie beyond the window and exactly at it.
+  for (size_t period : {32768, 32769, 40000}) {
+    std::vector<uint8_t> rep(period * 3);
+    for (size_t i = 0; i < rep.size(); ++i) rep[i] = i < period ? uint8_t(rng() % 16) : rep[i - period];
+    inputs.push_back(rep);
+  }
+  // Rows of dithered light, 100 pixels a row, as an atlas's.
+  std::vector<uint8_t> rows;
+  for (int y = 0; y < 300; ++y) {
+    rows.push_back(0);
+    for (int x = 0; x < 300; ++x) rows.push_back(uint8_t(60 + x / 40 + ((x + y) % 4 == 0)));
+  }
+  inputs.push_back(rows);
+  for (const std::vector<uint8_t>& in : inputs) {
+    SCOPED_TRACE(in.size());
+    expect_round_trip(in, none);
+    expect_round_trip(in, hinted);
+    DeflateOptions literal_only;
+    literal_only.chain_depth = 0;
+    expect_round_trip(in, literal_only);
+  }
+}
+
+// Each block takes the smallest of its own codes, the fixed ones and stored.
+TEST(Deflate, BlocksAreStoredOrFixedWhenThatIsSmaller) {
+  std::mt19937 rng(3);
+  std::vector<uint8_t> noise(300000);
+  for (uint8_t& b : noise) b = uint8_t(rng());
+  size_t bytes = 0;
+  expect_round_trip(noise, DeflateOptions{}, &bytes);
+  // Stored: 5 bytes a piece of at most 65535 bytes, the zlib header and Adler-32 (Huffman
+  // codes of 8 bits a literal would add the end symbol and a header).
+  EXPECT_LE(bytes, noise.size() + 10 * (noise.size() / 65535 + 1) + 6 + 1);  // a block of 64 K literals is two pieces
+  // Three bytes: the fixed codes (3 + 3 x 8 + 7 bits) beat a code table.
+  expect_round_trip({'a', 'b', 'c'}, DeflateOptions{}, &bytes);
+  EXPECT_LE(bytes, 2u + 5u + 4u);
+}
+
+// Frequencies like Fibonacci's make Huffman codes deeper than deflate's 15
+// bits; the lengths are limited, and zlib (which refuses an over-subscribed or
+// over-long code) reads the block.
+TEST(Deflate, HuffmanLengthsAreLimitedToFifteenBits) {
+  std::vector<uint8_t> in;
+  uint64_t a = 1, b = 1;
+  for (int s = 0; s < 22; ++s) {
+    in.insert(in.end(), size_t(a), uint8_t(s * 9));
+    const uint64_t c = a + b;
+    a = b;
+    b = c;
+  }
+  std::shuffle(in.begin(), in.end(), std::mt19937(11));
+  ASSERT_LT(in.size(), size_t(1) << 16);  // one block, so one code holds all 22
+  DeflateOptions literal_only;
+  literal_only.chain_depth = 0;
+  size_t bytes = 0;
+  expect_round_trip(in, literal_only, &bytes);
+  EXPECT_LT(bytes, in.size() / 2);  // the skew is still coded: about 2 bits a byte, not stored
+}
+
+// Rows under a 4x4 dither of smooth light: the hints (a pixel and 4 pixels
+// left, 1-5 rows up, 4 rows up 4 pixels either side) find the repeats the
+// chain alone misses. On this one gradient zlib 6 is a little smaller (its
+// chains are deeper); on the benchmark's atlases of many charts the hinted
+// rows are 7 % smaller (docs/BENCHMARKS.md).
+TEST(Deflate, DitheredRowsWithTheirHintsAreSmallerThanWithout) {
+  static const int kBayer[4][4] = {{0, 8, 2, 10}, {12, 4, 14, 6}, {3, 11, 1, 9}, {15, 7, 13, 5}};
+  const int w = 2048, h = 256;
+  const uint32_t s = uint32_t(w) * 3 + 1;
+  std::vector<uint8_t> rows;
+  for (int y = 0; y < h; ++y) {
+    rows.push_back(0);
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double dx = x - 900.0 - 40.0 * c, dy = y - 100.0;  // a light spot, as a lamp casts
+        const double light = 50.0 + 120.0 * std::exp(-(dx * dx + dy * dy) / (2.0 * 500.0 * 500.0));
+        rows.push_back(uint8_t(std::floor(light + (kBayer[y & 3][x & 3] + 0.5) / 16.0)));
+      }
+  }
+  DeflateOptions o;
+  o.chain_depth = 32;  // --png-level 7's
+  o.distances = {3, 6, 12, s, 2 * s, 3 * s, 4 * s, 4 * s - 12, 4 * s + 12, 5 * s};
+  size_t hinted = 0, unhinted = 0;
+  expect_round_trip(rows, o, &hinted);
+  expect_round_trip(rows, DeflateOptions{}, &unhinted);
+  uLongf zn = compressBound(uLong(rows.size()));
+  std::vector<uint8_t> z(zn);
+  ASSERT_EQ(compress2(z.data(), &zn, rows.data(), uLong(rows.size()), 6), Z_OK);
+  EXPECT_LT(double(hinted), 1.05 * double(zn)) << "zlib 6: " << zn;
+  EXPECT_LT(double(hinted), 0.9 * double(unhinted));  // the hints, not the chain, find the rows above
+}
+
+}  // namespace
+}  // namespace lumitex
