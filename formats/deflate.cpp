@@ -22,7 +22,7 @@ constexpr uint32_t kFarThree = 4096;   // a 3-byte match farther back costs more
 constexpr int kMaxHashBits = 16;  // also the ring of chain links, indexed by position mod its size
 constexpr uint32_t kNone = 0xffffffffu;
 constexpr size_t kBlockSymbols = 1u << 16;
-constexpr int kLitLenCodes = 286, kDistCodes = 30, kLenCodes = 19;
+constexpr int kLitLenCodes = 286, kFixedLitLen = 288, kDistCodes = 30, kLenCodes = 19;
 
 inline uint32_t load32(const uint8_t* p) {
   uint32_t v;
@@ -236,9 +236,11 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
   while (hclen > 4 && !cl[kOrder[hclen - 1]]) --hclen;
 
   // Each way's size in bits.
-  uint8_t fixed[kLitLenCodes + kDistCodes];
-  for (int c = 0; c < kLitLenCodes; ++c) fixed[c] = c < 144 ? 8 : c < 256 ? 9 : c < 280 ? 7 : 8;
-  std::fill(fixed + kLitLenCodes, fixed + kLitLenCodes + kDistCodes, uint8_t(5));
+  // The fixed codes count literal/length symbols 286 and 287 too (RFC 1951,
+  // 3.2.6): without them the 9-bit codes would come out 4 lower.
+  uint8_t fixed[kFixedLitLen + kDistCodes];
+  for (int c = 0; c < kFixedLitLen; ++c) fixed[c] = c < 144 ? 8 : c < 256 ? 9 : c < 280 ? 7 : 8;
+  std::fill(fixed + kFixedLitLen, fixed + kFixedLitLen + kDistCodes, uint8_t(5));
   uint64_t dynamic_bits = 3 + 14 + 3 * uint64_t(hclen) + extra_bits, fixed_bits = 3 + extra_bits;
   for (auto [s, x] : rle) dynamic_bits += cl[s] + (s >= 16 ? kRleExtra[s - 16] : 0);
   for (int c = 0; c < kLitLenCodes; ++c) dynamic_bits += uint64_t(lf[c]) * ll[c], fixed_bits += uint64_t(lf[c]) * fixed[c];
@@ -261,9 +263,9 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
     return;
   }
   const bool use_fixed = fixed_bits <= dynamic_bits;
-  if (use_fixed) ll = fixed, dl = fixed + kLitLenCodes;
-  uint16_t lc[kLitLenCodes] = {}, dc[kDistCodes] = {}, cc[kLenCodes] = {};
-  canonical_codes(ll, kLitLenCodes, lc);
+  if (use_fixed) ll = fixed, dl = fixed + kFixedLitLen;
+  uint16_t lc[kFixedLitLen] = {}, dc[kDistCodes] = {}, cc[kLenCodes] = {};
+  canonical_codes(ll, use_fixed ? kFixedLitLen : kLitLenCodes, lc);
   canonical_codes(dl, kDistCodes, dc);
 
   // At most 15 + 5 + 15 + 13 bits a symbol, and the header (under 600 bytes).
@@ -316,13 +318,18 @@ public:
   // The longest match at p (length, distance); length 0 if none pays.
   std::pair<uint32_t, uint32_t> best(size_t p) {
     if (p + 4 > n_) return {0, 0};
-    insert_up_to(p);
+    if (depth_) insert_up_to(p);
     const uint8_t* cur = data_ + p;
     const uint32_t limit = uint32_t(std::min<size_t>(kMaxMatch, n_ - p));
+    const uint32_t first3 = load32(cur) & 0xffffffu;
     uint32_t len = 0, dist = 0;
     for (uint32_t d : distances_) {
+      if (len >= limit) break;
       if (d > p) continue;
-      const uint32_t l = match_length(cur, cur - d, limit);
+      // Only a candidate whose first 3 bytes and byte `len` match can be longer.
+      const uint8_t* cand = cur - d;
+      if ((load32(cand) & 0xffffffu) != first3 || cand[len] != cur[len]) continue;
+      const uint32_t l = match_length(cur, cand, limit);
       if (l > len) len = l, dist = d;
     }
     uint32_t q = prev_[p & ring_mask_];

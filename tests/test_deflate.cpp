@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <libdeflate.h>
+
 #include "formats/deflate.h"
 
 namespace lumitex {
@@ -26,11 +28,25 @@ std::string inflate_with_zlib(const std::vector<uint8_t>& z, size_t n, std::vect
   return "";
 }
 
+// The same through libdeflate, which lumitex's PNG reader inflates with.
+std::string inflate_with_libdeflate(const std::vector<uint8_t>& z, size_t n, std::vector<uint8_t>* out) {
+  out->assign(n + 1, 0);
+  libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+  size_t got = 0;
+  const libdeflate_result r = libdeflate_zlib_decompress(d, z.data(), z.size(), out->data(), out->size(), &got);
+  libdeflate_free_decompressor(d);
+  if (r != LIBDEFLATE_SUCCESS) return "libdeflate_zlib_decompress returned " + std::to_string(int(r));
+  out->resize(got);
+  return "";
+}
+
 void expect_round_trip(const std::vector<uint8_t>& in, const DeflateOptions& o, size_t* bytes = nullptr) {
   const std::vector<uint8_t> z = zlib_compress_hinted(in.data(), in.size(), o);
   std::vector<uint8_t> back;
   EXPECT_EQ(inflate_with_zlib(z, in.size(), &back), "");
-  EXPECT_TRUE(back == in) << in.size() << " bytes in, " << back.size() << " out";
+  EXPECT_TRUE(back == in) << in.size() << " bytes in, " << back.size() << " out (zlib)";
+  EXPECT_EQ(inflate_with_libdeflate(z, in.size(), &back), "");
+  EXPECT_TRUE(back == in) << in.size() << " bytes in, " << back.size() << " out (libdeflate)";
   EXPECT_EQ(z, zlib_compress_hinted(in.data(), in.size(), o));  // deterministic
   if (bytes) *bytes = z.size();
 }
@@ -40,7 +56,12 @@ TEST(Deflate, EveryKindOfInputInflatesBackWithZlib) {
   DeflateOptions none;  // no hints, a chain of 16
   DeflateOptions hinted;
   hinted.distances = {3, 12, 300, 1200};
-  std::vector<std::vector<uint8_t>> inputs = {{}, {42}, {1, 2, 3}};
+  std::vector<std::vector<uint8_t>> inputs = {{}, {42}, {1, 2, 3}, {200, 143, 144, 255, 0}};
+  for (size_t n = 1; n <= 40; ++n) {  // short noise: fixed codes, literals of 8 and 9 bits
+    std::vector<uint8_t> in(n);
+    for (uint8_t& b : in) b = uint8_t(rng());
+    inputs.push_back(in);
+  }
   inputs.push_back(std::vector<uint8_t>(1 << 20, 0));  // one byte over and over: 258-byte matches at distance 1
   std::vector<uint8_t> noise(200000);
   for (uint8_t& b : noise) b = uint8_t(rng());
@@ -78,8 +99,10 @@ TEST(Deflate, BlocksAreStoredOrFixedWhenThatIsSmaller) {
   // Stored: 5 bytes a piece of at most 65535 bytes, the zlib header and Adler-32 (Huffman
   // codes of 8 bits a literal would add the end symbol and a header).
   EXPECT_LE(bytes, noise.size() + 10 * (noise.size() / 65535 + 1) + 6 + 1);  // a block of 64 K literals is two pieces
-  // Three bytes: the fixed codes (3 + 3 x 8 + 7 bits) beat a code table.
+  // Three bytes: the fixed codes (3 + 3 x 8 or 9 + 7 bits) beat a code table.
   expect_round_trip({'a', 'b', 'c'}, DeflateOptions{}, &bytes);
+  EXPECT_LE(bytes, 2u + 5u + 4u);
+  expect_round_trip({200, 201, 202}, DeflateOptions{}, &bytes);
   EXPECT_LE(bytes, 2u + 5u + 4u);
 }
 
