@@ -89,6 +89,37 @@ TEST(Deflate, EveryKindOfInputInflatesBackWithZlib) {
   }
 }
 
+// Random mixtures of what atlases hold (runs, copies from up to 40 KB back,
+// noise) with random hints and chain depths: every stream inflates back.
+TEST(Deflate, RandomMixturesInflateBack) {
+  std::mt19937 rng(2024);
+  for (int k = 0; k < 120; ++k) {
+    std::vector<uint8_t> in;
+    const size_t n = rng() % 60000;
+    while (in.size() < n) {
+      const size_t len = 1 + rng() % 600;
+      switch (rng() % 3) {
+        case 0: in.insert(in.end(), len, uint8_t(rng())); break;
+        case 1:
+          for (size_t i = 0; i < len; ++i) in.push_back(uint8_t(rng() % (1 + rng() % 256)));
+          break;
+        default:
+          if (in.empty()) break;
+          const size_t from = in.size() - 1 - rng() % std::min<size_t>(in.size(), 40000);
+          for (size_t i = 0; i < len; ++i) {  // may overlap what it writes
+            const uint8_t b = in[from + i];
+            in.push_back(b);
+          }
+      }
+    }
+    DeflateOptions o;
+    o.chain_depth = int(rng() % 40);
+    for (int h = int(rng() % 6); h > 0; --h) o.distances.push_back(1 + rng() % 40000);  // some beyond the window
+    SCOPED_TRACE(k);
+    expect_round_trip(in, o);
+  }
+}
+
 // Each block takes the smallest of its own codes, the fixed ones and stored.
 TEST(Deflate, BlocksAreStoredOrFixedWhenThatIsSmaller) {
   std::mt19937 rng(3);
