@@ -114,7 +114,7 @@ const std::vector<Option>& options() {
          o.image_format = v; return Status(); }},
       {"--image-quality", "Q", "jpeg/webp quality 1..100 (default 90)",
        [](CliOptions& o, const std::string& v) { return integer("--image-quality", v, 1, 100, &o.image_quality); }},
-      {"--png-level", "N", "compression level of the atlas PNGs (libdeflate), 0..12 (default 7; see docs/BENCHMARKS.md)",
+      {"--png-level", "N", "compression level of the atlas PNGs, 0..12 (default 7; see docs/BENCHMARKS.md)",
        [](CliOptions& o, const std::string& v) { o.png_level_given = true; return integer("--png-level", v, 0, 12, &o.png_level); }},
       {"--baseline", "KIND", "also write the paper's Figure 1 approach to compare with: vertex-color (<stem>.vertexcolor.glb)",
        [](CliOptions& o, const std::string& v) {
