@@ -1,5 +1,7 @@
 #include "exporter/bake.h"
 
+#include <emmintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -397,6 +399,70 @@ glm::u8vec3 chart_color(const Chart& c) {
   return glm::u8vec3(uint8_t(40 + 30 * (h & 7)), uint8_t(40 + 30 * ((h >> 3) & 7)), uint8_t(40 + 30 * ((h >> 6) & 7)));
 }
 
+uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm::vec3* value, int n, int px, int py,
+                          uint8_t* rgb) {
+  // Four texels a step, in SSE2: the luminance in floats, Reinhard's factor in
+  // doubles, the three channels' table lerps and the dither in floats, each
+  // the operations of map_tone_value in its order, so the bytes are its.
+  const double scale = tone.scale, lw = scale * tone.white_nits, inv_lw2 = 1.0 / (lw * lw);
+  const __m128d vscale = _mm_set1_pd(scale), vinv = _mm_set1_pd(inv_lw2), one = _mm_set1_pd(1.0);
+  const __m128 zero = _mm_setzero_ps(), onef = _mm_set1_ps(1.0f), lut_size = _mm_set1_ps(float(SrgbEncoder::kLutSize));
+  const __m128 toe_end = _mm_set1_ps(SrgbEncoder::kToeEnd), toe_slope = _mm_set1_ps(255.0f * 12.92f);
+  // Along a row the dither repeats every 4 texels: one vector of thresholds.
+  const __m128 dither = _mm_setr_ps(SrgbEncoder::threshold(px, py), SrgbEncoder::threshold(px + 1, py),
+                                    SrgbEncoder::threshold(px + 2, py), SrgbEncoder::threshold(px + 3, py));
+  const __m128i q255 = _mm_set1_epi32(255);
+  uint64_t clipped = 0;
+  int k = 0;
+  for (; k + 4 <= n; k += 4, rgb += 12) {
+    static_assert(sizeof(glm::vec3) == 3 * sizeof(float), "texel values are read as floats");
+    const float* v = &value[k].r;
+    const __m128 r = _mm_setr_ps(v[0], v[3], v[6], v[9]), g = _mm_setr_ps(v[1], v[4], v[7], v[10]),
+                 b = _mm_setr_ps(v[2], v[5], v[8], v[11]);
+    const __m128 y = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(0.2126f), r), _mm_mul_ps(_mm_set1_ps(0.7152f), g)),
+                                _mm_mul_ps(_mm_set1_ps(0.0722f), b));
+    auto factor = [&](__m128d yd) {
+      const __m128d ls = _mm_mul_pd(vscale, yd);
+      return _mm_cvtpd_ps(_mm_div_pd(_mm_mul_pd(vscale, _mm_add_pd(one, _mm_mul_pd(ls, vinv))), _mm_add_pd(one, ls)));
+    };
+    const __m128 f = _mm_and_ps(_mm_movelh_ps(factor(_mm_cvtps_pd(y)), factor(_mm_cvtps_pd(_mm_movehl_ps(y, y)))),
+                                _mm_cmpgt_ps(y, zero));  // 0 where !(y > 0)
+    const __m128 c[3] = {_mm_mul_ps(r, f), _mm_mul_ps(g, f), _mm_mul_ps(b, f)};
+    clipped += uint64_t(__builtin_popcount(unsigned(
+        _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(c[0], onef), _mm_cmpgt_ps(c[1], onef)), _mm_cmpgt_ps(c[2], onef))))));
+    alignas(16) int32_t q[3][4];
+    for (int ch = 0; ch < 3; ++ch) {
+      const __m128 inside = _mm_and_ps(_mm_cmpgt_ps(c[ch], zero), _mm_cmplt_ps(c[ch], onef));
+      const __m128 x = _mm_and_ps(c[ch], inside);  // 0 outside (0, 1): a safe index
+      const __m128 fi = _mm_mul_ps(x, lut_size);
+      const __m128i i = _mm_cvttps_epi32(fi);
+      const __m128 t = _mm_sub_ps(fi, _mm_cvtepi32_ps(i));
+      alignas(16) int32_t idx[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(idx), i);
+      const __m128 lo = _mm_setr_ps(table[idx[0]], table[idx[1]], table[idx[2]], table[idx[3]]);
+      const __m128 hi = _mm_setr_ps(table[idx[0] + 1], table[idx[1] + 1], table[idx[2] + 1], table[idx[3] + 1]);
+      const __m128 lerp = _mm_add_ps(lo, _mm_mul_ps(t, _mm_sub_ps(hi, lo)));
+      const __m128 toe = _mm_cmplt_ps(x, toe_end);
+      const __m128 e = _mm_or_ps(_mm_and_ps(toe, _mm_mul_ps(toe_slope, x)), _mm_andnot_ps(toe, lerp));
+      __m128i qi = _mm_cvttps_epi32(_mm_add_ps(e, dither));
+      // Outside (0, 1): 255 at or above 1, else 0; inside at most 255.
+      const __m128i in = _mm_castps_si128(inside);
+      const __m128i above = _mm_castps_si128(_mm_cmpge_ps(c[ch], onef));
+      qi = _mm_or_si128(_mm_and_si128(in, qi), _mm_and_si128(above, q255));
+      const __m128i over = _mm_cmpgt_epi32(qi, q255);
+      qi = _mm_or_si128(_mm_andnot_si128(over, qi), _mm_and_si128(over, q255));
+      _mm_store_si128(reinterpret_cast<__m128i*>(q[ch]), qi);
+    }
+    for (int j = 0; j < 4; ++j) {
+      rgb[3 * j] = uint8_t(q[0][j]);
+      rgb[3 * j + 1] = uint8_t(q[1][j]);
+      rgb[3 * j + 2] = uint8_t(q[2][j]);
+    }
+  }
+  for (; k < n; ++k, rgb += 3) clipped += map_tone_value(tone, table, value[k], px + k, py, rgb);
+  return clipped;
+}
+
 uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const DisplayMapping& m, uint8_t* atlas,
                             int atlas_size) {
   if (m.chart_colors) {  // the whole rectangle one colour: no gutter to fill
@@ -416,12 +482,20 @@ uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const Display
   const uint8_t* const state = tx.state.data();
   const int w = tx.width, h = tx.height;
   uint64_t clipped = 0;
+  const bool runs = !false_color && tone.op == ToneOperator::Reinhard;
   for (int y = 0; y < h; ++y) {
     const int ay = c.y + y;
     uint8_t* line = atlas + size_t(ay) * atlas_size * 3;
     for (int x = 0; x < w; ++x) {
       const size_t i = size_t(y) * w + x;
       if (state[i] == kEmpty) continue;
+      if (runs) {  // the run of baked texels from here, four at a time
+        int end = x + 1;
+        while (end < w && state[size_t(y) * w + end] != kEmpty) ++end;
+        clipped += map_reinhard_run(tone, srgb_table, value + i, end - x, c.x + x, ay, line + size_t(c.x + x) * 3);
+        x = end - 1;
+        continue;
+      }
       const int ax = c.x + x;
       uint8_t* rgb = line + size_t(ax) * 3;
       const bool clip = false_color ? map_display_value(m, value[i], ax, ay, rgb)

@@ -87,6 +87,12 @@ RgbImage map_display_image(const std::vector<glm::vec3>& values, int width, int 
 // mixes are told apart (tests/browser counts the mixed pixels a viewer shows).
 glm::u8vec3 chart_color(const Chart& chart);
 
+// map_tone_value for n consecutive texels of a row from display pixel (px,
+// py), Reinhard's operator only: the same bytes, four texels at a time.
+// Returns how many clipped.
+uint64_t map_reinhard_run(const ToneMapper& tone, const float* srgb_table, const glm::vec3* values, int n, int px, int py,
+                          uint8_t* rgb);
+
 // Writes the chart's texels into the atlas (3 bytes per texel, row stride
 // atlas_size) at the chart's rectangle and fills its gutter; returns the number
 // of baked texels whose display value clipped.

@@ -101,19 +101,20 @@ public:
     rgb[1] = encode_dithered(table, linear.g, d);
     rgb[2] = encode_dithered(table, linear.b, d);
   }
-  static constexpr int kDitherPeriod = 4;  // texels across and rows down
-  static float srgb_from_linear(float linear);  // exact curve, for tests and the LUT
-  static float linear_from_srgb(float encoded);
-
-private:
-  static constexpr int kLutSize = 4096;
   // Bayer 4x4 thresholds b; a pixel's dither offset is (b + 0.5) / 16. A
   // period of 4 puts an atlas's repeats 4 texels left and 4 rows up, both
   // within deflate's 32 KB window at 2048 texels a row (8 rows up is not), so
   // smooth light compresses 20 % smaller than under an 8x8 dither; 16
   // thresholds still split a level in sixteenths (docs/BENCHMARKS.md).
-  static constexpr uint8_t kBayer4[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
+  static constexpr int kDitherPeriod = 4;  // texels across and rows down
   static float threshold(int px, int py) { return (kBayer4[(py & 3) * kDitherPeriod + (px & 3)] + 0.5f) / 16.0f; }
+  static float srgb_from_linear(float linear);  // exact curve, for tests and the LUT
+  static float linear_from_srgb(float encoded);
+  static constexpr int kLutSize = 4096;
+  static constexpr float kToeEnd = 0.0031308f;  // below it the curve is linear, 255 * 12.92 c
+
+private:
+  static constexpr uint8_t kBayer4[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
   static uint8_t encode_dithered(const float* lut, float c, float d) {
     if (!(c > 0.0f)) return 0;
     if (c >= 1.0f) return 255;
@@ -121,7 +122,7 @@ private:
     const float f = c * kLutSize;
     const int i = int(f);
     const float t = f - float(i);
-    const float v = c < 0.0031308f ? 255.0f * 12.92f * c : lut[i] + t * (lut[i + 1] - lut[i]);
+    const float v = c < kToeEnd ? 255.0f * 12.92f * c : lut[i] + t * (lut[i + 1] - lut[i]);
     const int q = int(v + d);
     return uint8_t(q < 255 ? q : 255);
   }

@@ -11,6 +11,8 @@
 #include <array>
 #include <cstring>
 
+#include "exporter/scratch.h"
+
 namespace lumitex {
 namespace {
 
@@ -138,36 +140,41 @@ void canonical_codes(const uint8_t* len, int n, uint16_t* code) {
 
 class BitWriter {
 public:
-  explicit BitWriter(std::vector<uint8_t>* out) : out_(out) {}
+  // Room for the whole stream at once, left uninitialised: only the pages
+  // written are touched, and the buffer never moves.
+  explicit BitWriter(size_t capacity) : out_(capacity) {}
   // Room for `bytes` more bytes of output, before a run of put()s.
   void reserve(size_t bytes) {
-    if (out_->size() < at_ + bytes + 8) out_->resize(std::max(out_->size() * 2, at_ + bytes + 8));
+    if (out_.size() < at_ + bytes + 8) out_.resize(std::max(out_.size() * 2, at_ + bytes + 8));
   }
   void put(uint32_t bits, int n) {  // n <= 32 - 8
     buf_ |= uint64_t(bits) << fill_;
     fill_ += n;
     if (fill_ >= 32) {
       const uint32_t word = uint32_t(buf_);
-      std::memcpy(out_->data() + at_, &word, 4);  // little-endian, as deflate's bits
+      std::memcpy(out_.data() + at_, &word, 4);  // little-endian, as deflate's bits
       at_ += 4;
       buf_ >>= 32;
       fill_ -= 32;
     }
   }
   void align() { put(0, (8 - fill_ % 8) % 8); }
-  // Pads to a byte and gives the output its final size.
-  void finish() {
+  // Pads to a byte; the stream, then `tail`.
+  std::vector<uint8_t> finish(const uint8_t* tail, size_t tail_n) {
     reserve(8);
     while (fill_ > 0) {
-      (*out_)[at_++] = uint8_t(buf_);
+      out_[at_++] = uint8_t(buf_);
       buf_ >>= 8;
       fill_ = std::max(0, fill_ - 8);
     }
-    out_->resize(at_);
+    std::vector<uint8_t> z(at_ + tail_n);
+    std::memcpy(z.data(), out_.data(), at_);
+    if (tail_n) std::memcpy(z.data() + at_, tail, tail_n);
+    return z;
   }
 
 private:
-  std::vector<uint8_t>* out_;
+  std::vector<uint8_t, UninitializedAllocator<uint8_t>> out_;
   size_t at_ = 0;
   uint64_t buf_ = 0;
   int fill_ = 0;
@@ -268,8 +275,7 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
   canonical_codes(ll, use_fixed ? kFixedLitLen : kLitLenCodes, lc);
   canonical_codes(dl, kDistCodes, dc);
 
-  // At most 15 + 5 + 15 + 13 bits a symbol, and the header (under 600 bytes).
-  bw->reserve(syms.size() * 6 + 1024);
+  bw->reserve(size_t(std::min(dynamic_bits, fixed_bits) / 8) + 8);
   bw->put(last ? 1 : 0, 1);
   if (use_fixed) {
     bw->put(1, 2);  // fixed Huffman
@@ -373,9 +379,9 @@ private:
 }  // namespace
 
 std::vector<uint8_t> zlib_compress_hinted(const uint8_t* data, size_t n, const DeflateOptions& options) {
-  std::vector<uint8_t> out;
-  BitWriter bw(&out);
-  bw.reserve(2);
+  // Blocks are never larger than stored: 5 bytes a 65535-byte piece, and a
+  // block of 65536 literals is two pieces.
+  BitWriter bw(n + 10 * (n / 65535 + 1) + 64);
   bw.put(0x78, 8);  // CMF: deflate, 32 KB window
   bw.put(0x9c, 8);  // FLG: default level, check bits
   Parser parser(data, n, options);
@@ -408,10 +414,9 @@ std::vector<uint8_t> zlib_compress_hinted(const uint8_t* data, size_t n, const D
     }
   }
   write_block(syms, data + block_start, n - block_start, true, &bw);
-  bw.finish();
   const uint32_t adler = libdeflate_adler32(1, data, n);
-  for (int s = 24; s >= 0; s -= 8) out.push_back(uint8_t(adler >> s));
-  return out;
+  const uint8_t tail[4] = {uint8_t(adler >> 24), uint8_t(adler >> 16), uint8_t(adler >> 8), uint8_t(adler)};
+  return bw.finish(tail, 4);
 }
 
 }  // namespace lumitex

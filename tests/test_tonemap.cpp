@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
 
+#include "exporter/bake.h"
 #include "exporter/pipeline.h"
 #include "exporter/tonemap.h"
 #include "tests/test_util.h"
@@ -136,4 +140,58 @@ TEST(Srgb, EncoderEndsAndAverage) {
         EXPECT_EQ(enc.encode(v, x, y), enc.encode(v, x + 4, y)) << v;
         EXPECT_EQ(enc.encode(v, x, y), enc.encode(v, x + 12, y + 4)) << v;
       }
+}
+
+// The atlases' four-texel path gives map_tone_value's bytes and clip count:
+// values from a millionth to a thousand nits (the toe, the table and the clip),
+// zeros, one channel alone, infinity; runs of 0 to 13 texels (the scalar tail)
+// from every dither phase; white at the maximum and white disabled.
+TEST(Srgb, FourTexelRunsGiveEachTexelsBytes) {
+  SrgbEncoder enc;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> exponent(-6.0f, 3.0f);
+  std::vector<glm::vec3> values;
+  for (int i = 0; i < 4000; ++i) {
+    glm::vec3 v(std::pow(10.0f, exponent(rng)), std::pow(10.0f, exponent(rng)), std::pow(10.0f, exponent(rng)));
+    if (i % 7 == 0) v.g = 0.0f;
+    if (i % 11 == 0) v = glm::vec3(0.0f);
+    if (i % 13 == 0) v.r = v.b = 0.0f;
+    if (i == 500) v.b = std::numeric_limits<float>::infinity();
+    values.push_back(v);
+  }
+  for (double white : {30.0, std::numeric_limits<double>::infinity()}) {
+    ToneMapper tone;
+    tone.op = ToneOperator::Reinhard;
+    tone.scale = 0.37;
+    tone.white_nits = white;
+    uint64_t clipped_total = 0;
+    for (int n = 0; n <= 13; ++n)
+      for (int px = 0; px < 8; ++px)
+        for (int py = 0; py < 4; ++py)
+          for (size_t from = 0; from + size_t(n) <= values.size(); from += 97) {
+            std::vector<uint8_t> run(size_t(n) * 3, 7), each(size_t(n) * 3, 7);
+            const uint64_t clipped = map_reinhard_run(tone, enc.table(), values.data() + from, n, px, py, run.data());
+            uint64_t expected = 0;
+            for (int k = 0; k < n; ++k)
+              expected += map_tone_value(tone, enc.table(), values[from + size_t(k)], px + k, py, &each[size_t(k) * 3]);
+            ASSERT_EQ(run, each) << "white " << white << ", n " << n << ", px " << px << ", py " << py << ", from " << from;
+            ASSERT_EQ(clipped, expected);
+            clipped_total += clipped;
+          }
+    EXPECT_GT(clipped_total, 0u);  // the clip was met
+    // One long run of 300,000 texels: a difference of one rounding in the
+    // float arithmetic moves a byte only where v + d lands near an integer,
+    // so it takes many values to see.
+    std::vector<glm::vec3> many(300000);
+    for (glm::vec3& v : many) v = glm::vec3(std::pow(10.0f, exponent(rng)), std::pow(10.0f, exponent(rng)), std::pow(10.0f, exponent(rng)));
+    for (int px = 0; px < 4; ++px) {
+      std::vector<uint8_t> run(many.size() * 3), each(many.size() * 3);
+      const uint64_t clipped = map_reinhard_run(tone, enc.table(), many.data(), int(many.size()), px, 1, run.data());
+      uint64_t expected = 0;
+      for (size_t k = 0; k < many.size(); ++k)
+        expected += map_tone_value(tone, enc.table(), many[k], px + int(k), 1, &each[k * 3]);
+      EXPECT_TRUE(run == each) << "white " << white << ", px " << px;
+      EXPECT_EQ(clipped, expected);
+    }
+  }
 }
