@@ -11,6 +11,7 @@
 
 #include <meshoptimizer.h>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "exporter/groups.h"
@@ -54,7 +55,15 @@ public:
   std::vector<OutputPrimitive> run(SimplifyStats* st) {
     gather();
     grow_regions();
-    inc_.assign(n_welded_, {});
+    // Each vertex's triangles, each list allocated once at its size (grown
+    // one push at a time, the lists took four allocations a vertex).
+    {
+      std::vector<uint32_t> count(n_welded_, 0);
+      for (const Tri& t : tris_)
+        for (uint32_t w : t.w) ++count[w];
+      inc_.assign(n_welded_, {});
+      for (uint32_t w = 0; w < n_welded_; ++w) inc_[w].reserve(count[w]);
+    }
     for (uint32_t t = 0; t < tris_.size(); ++t)
       for (uint32_t w : tris_[t].w) inc_[w].push_back(t);
     st->regions = regions_.size();
@@ -82,10 +91,13 @@ public:
     }
     const Groups by_comp = group_by_label(comp_of, n_comp);  // vertices ascending in each
     std::vector<double> deviation(n_comp, 0.0);
+    tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(uint32_t(0), n_comp, [&](uint32_t c) {
+      Scratch& s = scratch.local();  // a component's task never waits, so never nests another
       for (int pass = 0; pass < 12; ++pass) {
         size_t done = 0;
-        for (uint32_t k = by_comp.offsets[c]; k < by_comp.offsets[c + 1]; ++k) done += try_collapse(by_comp.members[k], &deviation[c]);
+        for (uint32_t k = by_comp.offsets[c]; k < by_comp.offsets[c + 1]; ++k)
+          done += try_collapse(by_comp.members[k], &deviation[c], s);
         if (done == 0) break;
       }
     });
@@ -227,10 +239,38 @@ private:
     bool interior = false;
     uint32_t first = 0, last = 0;  // open fan: the neighbours on the region's border
   };
-
-  bool make_fan(uint32_t v, Fan& f) const {
-    // next/prev neighbour of v in each triangle (counter-clockwise corners).
+  // The fans of one vertex; their triangle lists keep their memory from one
+  // vertex to the next.
+  struct Fans {
+    std::vector<Fan> all;
+    size_t n = 0;
+    const Fan* begin() const { return all.data(); }
+    const Fan* end() const { return all.data() + n; }
+    size_t size() const { return n; }
+    const Fan& operator[](size_t i) const { return all[i]; }
+    Fan& back() { return all[n - 1]; }
+    void clear() { n = 0; }
+    void push(uint32_t region) {
+      if (n == all.size()) all.emplace_back();
+      Fan& f = all[n++];
+      f.region = region;
+      f.tris.clear();
+      f.interior = false;
+      f.first = f.last = 0;
+    }
+  };
+  // What one collapse attempt works in, kept by the component's task: a vertex
+  // a time, fresh vectors cost half the stage in malloc and free.
+  struct Scratch {
+    Fans fans;
     std::vector<std::pair<uint32_t, uint32_t>> np;
+    std::vector<uint32_t> sorted, candidates, nb, both, thirds, nu, nv, common;
+    std::vector<std::pair<double, uint32_t>> ranked;
+  };
+
+  bool make_fan(uint32_t v, Fan& f, std::vector<std::pair<uint32_t, uint32_t>>& np) const {
+    // next/prev neighbour of v in each triangle (counter-clockwise corners).
+    np.clear();
     for (uint32_t t : f.tris) {
       const Tri& tr = tris_[t];
       int k = tr.w[0] == v ? 0 : tr.w[1] == v ? 1 : 2;
@@ -276,8 +316,8 @@ private:
     return steps == n && (f.interior || f.first != f.last);
   }
 
-  std::vector<uint32_t> neighbours_in(uint32_t u, uint32_t region) const {
-    std::vector<uint32_t> out;
+  void neighbours_in(uint32_t u, uint32_t region, std::vector<uint32_t>& out) const {
+    out.clear();
     for (uint32_t t : inc_[u]) {
       const Tri& tr = tris_[t];
       if (!tr.alive || tr.region != region) continue;
@@ -286,12 +326,11 @@ private:
     }
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
-    return out;
   }
 
   // Smallest quality (2 * area / longest edge^2) of the triangles left if v moves
   // to u, or -1 if the move turns, collapses or folds a triangle.
-  double collapse_quality(uint32_t v, uint32_t u, const std::vector<Fan>& fans) const {
+  double collapse_quality(uint32_t v, uint32_t u, const Fans& fans) const {
     double q = 1e300;
     for (const Fan& f : fans) {
       const Region& r = regions_[f.region];
@@ -324,9 +363,13 @@ private:
 
   // Link condition in every region: u and v share no neighbour but the third
   // corners of the triangles they share (else the collapse would fold the mesh).
-  bool link_ok(uint32_t v, uint32_t u, const std::vector<Fan>& fans) const {
+  bool link_ok(uint32_t v, uint32_t u, const Fans& fans, Scratch& s) const {
+    std::vector<uint32_t>& thirds = s.thirds;
+    std::vector<uint32_t>& nu = s.nu;
+    std::vector<uint32_t>& nv = s.nv;
+    std::vector<uint32_t>& common = s.common;
     for (const Fan& f : fans) {
-      std::vector<uint32_t> thirds;
+      thirds.clear();
       for (uint32_t t : f.tris) {
         const Tri& tr = tris_[t];
         if (tr.w[0] == u || tr.w[1] == u || tr.w[2] == u)
@@ -334,13 +377,14 @@ private:
             if (w != u && w != v) thirds.push_back(w);
       }
       // Link condition: u and v share no neighbour but the triangles they share.
-      std::vector<uint32_t> nu = neighbours_in(u, f.region), nv;
+      neighbours_in(u, f.region, nu);
+      nv.clear();
       for (uint32_t t : f.tris)
         for (uint32_t w : tris_[t].w)
           if (w != v) nv.push_back(w);
       std::sort(nv.begin(), nv.end());
       nv.erase(std::unique(nv.begin(), nv.end()), nv.end());
-      std::vector<uint32_t> common;
+      common.clear();
       std::set_intersection(nu.begin(), nu.end(), nv.begin(), nv.end(), std::back_inserter(common));
       std::sort(thirds.begin(), thirds.end());
       if (common != thirds) return false;
@@ -348,23 +392,26 @@ private:
     return true;
   }
 
-  bool try_collapse(uint32_t v, double* deviation) {
+  bool try_collapse(uint32_t v, double* deviation, Scratch& s) {
     std::vector<uint32_t>& incident = inc_[v];
     incident.erase(std::remove_if(incident.begin(), incident.end(), [&](uint32_t t) { return !tris_[t].alive; }),
                    incident.end());
     if (incident.empty()) return false;
-    std::vector<uint32_t> sorted = incident;
+    std::vector<uint32_t>& sorted = s.sorted;
+    sorted.assign(incident.begin(), incident.end());
     std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) {
       return tris_[a].region < tris_[b].region || (tris_[a].region == tris_[b].region && a < b);
     });
-    std::vector<Fan> fans;
+    Fans& fans = s.fans;
+    fans.clear();
     for (uint32_t t : sorted) {
-      if (fans.empty() || fans.back().region != tris_[t].region) fans.push_back(Fan{tris_[t].region, {}});
+      if (fans.size() == 0 || fans.back().region != tris_[t].region) fans.push(tris_[t].region);
       fans.back().tris.push_back(t);
     }
-    for (Fan& f : fans)
-      if (!make_fan(v, f)) return false;
-    std::vector<uint32_t> candidates;
+    for (size_t i = 0; i < fans.size(); ++i)
+      if (!make_fan(v, fans.all[i], s.np)) return false;
+    std::vector<uint32_t>& candidates = s.candidates;
+    candidates.clear();
     const glm::dvec3& pv = position_[v];
     size_t interior = 0;
     for (const Fan& f : fans) interior += f.interior;
@@ -372,16 +419,18 @@ private:
       // Inside every region it belongs to (both sides of a double-sided surface
       // share positions): u must be a neighbour in all of them.
       for (size_t i = 0; i < fans.size(); ++i) {
-        std::vector<uint32_t> nb;
+        std::vector<uint32_t>& nb = s.nb;
+        nb.clear();
         for (uint32_t t : fans[i].tris)
           for (uint32_t w : tris_[t].w)
             if (w != v) nb.push_back(w);
         std::sort(nb.begin(), nb.end());
         nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
-        if (i == 0) { candidates = std::move(nb); continue; }
-        std::vector<uint32_t> both;
+        if (i == 0) { std::swap(candidates, nb); continue; }
+        std::vector<uint32_t>& both = s.both;
+        both.clear();
         std::set_intersection(candidates.begin(), candidates.end(), nb.begin(), nb.end(), std::back_inserter(both));
-        candidates = std::move(both);
+        std::swap(candidates, both);
       }
       if (candidates.empty()) return false;
     } else {
@@ -396,12 +445,13 @@ private:
       glm::dvec3 ab = position_[b] - position_[a];
       double dist = glm::length(glm::cross(pv - position_[a], ab)) / glm::length(ab);
       if (dist > tol_) return false;
-      candidates = {a, b};
+      candidates.assign({a, b});
     }
     std::sort(candidates.begin(), candidates.end());
     candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
     // The candidate leaving the best triangles whose collapse does not fold.
-    std::vector<std::pair<double, uint32_t>> ranked;
+    std::vector<std::pair<double, uint32_t>>& ranked = s.ranked;
+    ranked.clear();
     for (uint32_t u : candidates) {
       double q = collapse_quality(v, u, fans);
       if (q > 0) ranked.emplace_back(-q, u);
@@ -409,7 +459,7 @@ private:
     std::sort(ranked.begin(), ranked.end());
     uint32_t best = UINT32_MAX;
     for (const auto& c : ranked)
-      if (link_ok(v, c.second, fans)) { best = c.second; break; }
+      if (link_ok(v, c.second, fans, s)) { best = c.second; break; }
     if (best == UINT32_MAX) return false;
     for (const Fan& f : fans) {
       const Region& r = regions_[f.region];
