@@ -159,7 +159,7 @@ endif()
 
 # libFuzzer targets (clang): cmake -DLUMITEX_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh).
 if(LUMITEX_FUZZ)
-  foreach(target fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader fuzz_png)
+  foreach(target fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader fuzz_png fuzz_deflate)
     add_executable(${target} tests/fuzz/${target}.cpp)
     target_link_libraries(${target} PRIVATE lumitex_formats)
     target_link_options(${target} PRIVATE -fsanitize=fuzzer)

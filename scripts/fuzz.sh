@@ -6,14 +6,14 @@
 # build-fuzz/crashes_<target>/; copy them to the target's regressions folder
 # (tests/fuzz/regressions, regressions_draco, regressions_vrml) once fixed.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
-#   targets: fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader fuzz_png
+#   targets: fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader fuzz_png fuzz_deflate
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader fuzz_png)
+[ ${#targets[@]} -gt 0 ] || targets=(fuzz_gltf_reader fuzz_export fuzz_draco fuzz_vrml_reader fuzz_png fuzz_deflate)
 command -v clang++ >/dev/null || { sudo=""; [ "$(id -u)" -eq 0 ] || sudo=sudo; $sudo apt-get install -y -qq clang libclang-rt-14-dev >&2; }
 scripts/setup.sh >/dev/null   # the packages the build needs
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DLUMITEX_FUZZ=ON \
@@ -24,6 +24,7 @@ for t in "${targets[@]}"; do
     fuzz_draco) inputs=(tests/fuzz/seeds_draco tests/fuzz/regressions_draco) ;;
     fuzz_vrml_reader) inputs=(tests/fuzz/seeds_vrml tests/fuzz/regressions_vrml) ;;
     fuzz_png) inputs=(tests/fuzz/seeds_png tests/fuzz/regressions_png) ;;
+    fuzz_deflate) inputs=(tests/fuzz/seeds_png tests/fuzz/regressions_deflate) ;;
     *) inputs=(tests/fuzz/seeds tests/fuzz/regressions) ;;
   esac
   mkdir -p "build-fuzz/corpus_$t" "build-fuzz/crashes_$t" "${inputs[@]}"
