@@ -1,8 +1,9 @@
-// PNG in and out without OpenImageIO. Writing: lumitex's own chunk writer
-// around libdeflate (Debian's libdeflate-dev), every row unfiltered (type 0:
-// the 4x4 ordered dither of smooth light repeats, and deflate's matches find
-// it) or every row Paeth-filtered (type 4: texture detail and noise), whichever
-// compresses a sample of the rows smaller; docs/BENCHMARKS.md, "PNG".
+// PNG in and out without OpenImageIO. Writing: lumitex's own chunk writer,
+// every row unfiltered (type 0: the 4x4 ordered dither of smooth light
+// repeats, and deflate's matches find it; compressed by lumitex's hinted
+// encoder, formats/deflate.h) or every row Paeth-filtered (type 4: texture
+// detail and noise; compressed by libdeflate, Debian's libdeflate-dev),
+// whichever compresses a sample of the rows smaller; docs/BENCHMARKS.md, "PNG".
 // Reading: lumitex's own reader around libdeflate for non-interlaced 8- and
 // 16-bit images, libspng (Debian's libspng-dev) for the rest; samples as
 // stored (no gamma applied), the same values OpenImageIO gave.
@@ -60,8 +61,8 @@ public:
     if (filter == PngFilter::kNone && level >= 1 && level <= kPngHintedMaxLevel) {
       hinted_ = true;
       hints_.chain_depth = png_chain_depth(level);
-      // A pixel and the dither's period left, and the rows above up to the
-      // window, the dither's period of rows a period to either side too.
+      // One, two and the dither's period of pixels left; 1 to 5 rows up; the
+      // dither's period of rows up, a period of pixels to either side.
       const uint32_t b = uint32_t(bpp), s = uint32_t(row + 1), k = uint32_t(SrgbEncoder::kDitherPeriod);
       hints_.distances = {b, 2 * b, k * b, s, 2 * s, 3 * s, k * s, k * s - k * b, k * s + k * b, 5 * s};
     } else {
