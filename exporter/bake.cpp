@@ -407,8 +407,10 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
   const double scale = tone.scale, lw = scale * tone.white_nits, inv_lw2 = 1.0 / (lw * lw);
   const __m128d vscale = _mm_set1_pd(scale), vinv = _mm_set1_pd(inv_lw2), one = _mm_set1_pd(1.0);
   const __m128 zero = _mm_setzero_ps(), onef = _mm_set1_ps(1.0f), lut_size = _mm_set1_ps(float(SrgbEncoder::kLutSize));
-  const __m128 toe_end = _mm_set1_ps(SrgbEncoder::kToeEnd), toe_slope = _mm_set1_ps(255.0f * 12.92f);
-  // Along a row the dither repeats every 4 texels: one vector of thresholds.
+  const __m128 toe_end = _mm_set1_ps(SrgbEncoder::kToeEnd), toe_slope = _mm_set1_ps(SrgbEncoder::kToeScale);
+  // Along a row the dither repeats every 4 texels, the vectors' width: one
+  // vector of thresholds for the whole run.
+  static_assert(SrgbEncoder::kDitherPeriod == 4, "a step of four texels meets the dither in one phase");
   const __m128 dither = _mm_setr_ps(SrgbEncoder::threshold(px, py), SrgbEncoder::threshold(px + 1, py),
                                     SrgbEncoder::threshold(px + 2, py), SrgbEncoder::threshold(px + 3, py));
   const __m128i q255 = _mm_set1_epi32(255);
@@ -419,8 +421,8 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
     const float* v = &value[k].r;
     const __m128 r = _mm_setr_ps(v[0], v[3], v[6], v[9]), g = _mm_setr_ps(v[1], v[4], v[7], v[10]),
                  b = _mm_setr_ps(v[2], v[5], v[8], v[11]);
-    const __m128 y = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(0.2126f), r), _mm_mul_ps(_mm_set1_ps(0.7152f), g)),
-                                _mm_mul_ps(_mm_set1_ps(0.0722f), b));
+    const __m128 y = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(kLumaR), r), _mm_mul_ps(_mm_set1_ps(kLumaG), g)),
+                                _mm_mul_ps(_mm_set1_ps(kLumaB), b));  // luminance_y
     auto factor = [&](__m128d yd) {
       const __m128d ls = _mm_mul_pd(vscale, yd);
       return _mm_cvtpd_ps(_mm_div_pd(_mm_mul_pd(vscale, _mm_add_pd(one, _mm_mul_pd(ls, vinv))), _mm_add_pd(one, ls)));

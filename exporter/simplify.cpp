@@ -56,7 +56,7 @@ public:
     gather();
     grow_regions();
     // Each vertex's triangles, each list allocated once at its size (grown
-    // one push at a time, the lists took four allocations a vertex).
+    // one push at a time, a vertex of six triangles took four allocations).
     {
       std::vector<uint32_t> count(n_welded_, 0);
       for (const Tri& t : tris_)
@@ -259,8 +259,9 @@ private:
       f.first = f.last = 0;
     }
   };
-  // What one collapse attempt works in, kept by the component's task: a vertex
-  // a time, fresh vectors cost half the stage in malloc and free.
+  // What a collapse attempt works in, kept by each thread from vertex to
+  // vertex: fresh vectors at every vertex put malloc and free at a quarter of
+  // the stage.
   struct Scratch {
     Fans fans;
     std::vector<std::pair<uint32_t, uint32_t>> np;

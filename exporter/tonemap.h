@@ -15,7 +15,8 @@ const char* to_string(ToneOperator op);
 bool parse_tone_operator(const std::string& name, ToneOperator* op);
 
 // Photometric luminance (CIE Y) of linear Rec.709/sRGB primaries.
-inline float luminance_y(const glm::vec3& rgb) { return 0.2126f * rgb.r + 0.7152f * rgb.g + 0.0722f * rgb.b; }
+constexpr float kLumaR = 0.2126f, kLumaG = 0.7152f, kLumaB = 0.0722f;
+inline float luminance_y(const glm::vec3& rgb) { return kLumaR * rgb.r + kLumaG * rgb.g + kLumaB * rgb.b; }
 
 // What the user asked for; a negative value means "compute it from the scene".
 struct ToneMapSettings {
@@ -111,7 +112,8 @@ public:
   static float srgb_from_linear(float linear);  // exact curve, for tests and the LUT
   static float linear_from_srgb(float encoded);
   static constexpr int kLutSize = 4096;
-  static constexpr float kToeEnd = 0.0031308f;  // below it the curve is linear, 255 * 12.92 c
+  static constexpr float kToeEnd = 0.0031308f;  // below it the curve is linear:
+  static constexpr float kToeScale = 255.0f * 12.92f;  // 8-bit levels per unit there
 
 private:
   static constexpr uint8_t kBayer4[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
@@ -122,7 +124,7 @@ private:
     const float f = c * kLutSize;
     const int i = int(f);
     const float t = f - float(i);
-    const float v = c < kToeEnd ? 255.0f * 12.92f * c : lut[i] + t * (lut[i + 1] - lut[i]);
+    const float v = c < kToeEnd ? kToeScale * c : lut[i] + t * (lut[i + 1] - lut[i]);
     const int q = int(v + d);
     return uint8_t(q < 255 ? q : 255);
   }

@@ -180,6 +180,17 @@ private:
   int fill_ = 0;
 };
 
+// Deflate's fixed code lengths (RFC 1951, 3.2.6): literal/length symbols
+// 0-287, then distance codes 0-29. Symbols 286 and 287 count too: without them
+// the 9-bit codes would come out 4 lower.
+constexpr std::array<uint8_t, kFixedLitLen + kDistCodes> fixed_lengths() {
+  std::array<uint8_t, kFixedLitLen + kDistCodes> l{};
+  for (int c = 0; c < kFixedLitLen + kDistCodes; ++c)
+    l[size_t(c)] = c >= kFixedLitLen ? 5 : c < 144 ? 8 : c < 256 ? 9 : c < 280 ? 7 : 8;
+  return l;
+}
+constexpr std::array<uint8_t, kFixedLitLen + kDistCodes> kFixedLengths = fixed_lengths();
+
 struct Symbol {
   uint16_t lit_or_len;  // a literal byte, or a match's length
   uint16_t dist;        // 0 for a literal
@@ -243,16 +254,12 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
   while (hclen > 4 && !cl[kOrder[hclen - 1]]) --hclen;
 
   // Each way's size in bits.
-  // The fixed codes count literal/length symbols 286 and 287 too (RFC 1951,
-  // 3.2.6): without them the 9-bit codes would come out 4 lower.
-  uint8_t fixed[kFixedLitLen + kDistCodes];
-  for (int c = 0; c < kFixedLitLen; ++c) fixed[c] = c < 144 ? 8 : c < 256 ? 9 : c < 280 ? 7 : 8;
-  std::fill(fixed + kFixedLitLen, fixed + kFixedLitLen + kDistCodes, uint8_t(5));
+  const uint8_t* const fixed = kFixedLengths.data();
   uint64_t dynamic_bits = 3 + 14 + 3 * uint64_t(hclen) + extra_bits, fixed_bits = 3 + extra_bits;
   for (auto [s, x] : rle) dynamic_bits += cl[s] + (s >= 16 ? kRleExtra[s - 16] : 0);
   for (int c = 0; c < kLitLenCodes; ++c) dynamic_bits += uint64_t(lf[c]) * ll[c], fixed_bits += uint64_t(lf[c]) * fixed[c];
   for (int c = 0; c < kDistCodes; ++c) dynamic_bits += uint64_t(df[c]) * dl[c], fixed_bits += uint64_t(df[c]) * 5;
-  const uint64_t stored_bits = (n / 65535 + 1) * 40 + 8 * uint64_t(n);  // header and alignment at most 5 bytes a piece
+  const uint64_t stored_bits = (n / 65535 + 1) * 42 + 8 * uint64_t(n);  // a piece: 3 header bits, up to 7 of padding, 32 of lengths
 
   if (stored_bits < std::min(dynamic_bits, fixed_bits)) {
     bw->reserve(n + (n / 65535 + 1) * 5 + 8);
@@ -270,10 +277,11 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
     return;
   }
   const bool use_fixed = fixed_bits <= dynamic_bits;
-  if (use_fixed) ll = fixed, dl = fixed + kFixedLitLen;
+  const uint8_t* const wl = use_fixed ? fixed : ll;  // the lengths written with
+  const uint8_t* const wd = use_fixed ? fixed + kFixedLitLen : dl;
   uint16_t lc[kFixedLitLen] = {}, dc[kDistCodes] = {}, cc[kLenCodes] = {};
-  canonical_codes(ll, use_fixed ? kFixedLitLen : kLitLenCodes, lc);
-  canonical_codes(dl, kDistCodes, dc);
+  canonical_codes(wl, use_fixed ? kFixedLitLen : kLitLenCodes, lc);
+  canonical_codes(wd, kDistCodes, dc);
 
   bw->reserve(size_t(std::min(dynamic_bits, fixed_bits) / 8) + 8);
   bw->put(last ? 1 : 0, 1);
@@ -293,16 +301,16 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
   }
   for (const Symbol& s : syms) {
     if (!s.dist) {
-      bw->put(lc[s.lit_or_len], ll[s.lit_or_len]);
+      bw->put(lc[s.lit_or_len], wl[s.lit_or_len]);
       continue;
     }
     const Code l = length_code(s.lit_or_len), d = distance_code(s.dist);
-    bw->put(lc[l.symbol], ll[l.symbol]);
+    bw->put(lc[l.symbol], wl[l.symbol]);
     if (l.extra_bits) bw->put(l.extra, l.extra_bits);
-    bw->put(dc[d.symbol], dl[d.symbol]);
+    bw->put(dc[d.symbol], wd[d.symbol]);
     if (d.extra_bits) bw->put(d.extra, d.extra_bits);
   }
-  bw->put(lc[256], ll[256]);
+  bw->put(lc[256], wl[256]);
 }
 
 class Parser {

@@ -38,8 +38,6 @@ bool encoded_image_size(const std::vector<uint8_t>& bytes, int* width, int* heig
 constexpr int kPngMaxLevel = 12;
 constexpr int kPngHintedMaxLevel = 9;
 constexpr int kPngDefaultLevel = 7;
-// The hinted encoder's hash-chain depth for unfiltered rows at a level 1..9.
-int png_chain_depth(int level);
 // The rows' filter: one for the whole image. Unfiltered rows keep the ordered
 // dither's repeats for deflate's matches; Paeth rows turn texture detail and
 // noise into small residuals. kChoose compresses a sample of rows both ways.

@@ -52,6 +52,12 @@ struct CompressorFree {
   void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
 };
 
+// The hinted encoder's hash-chain depth for unfiltered rows at a level 1..9.
+int png_chain_depth(int level) {
+  static const int kDepth[kPngHintedMaxLevel + 1] = {0, 1, 2, 4, 8, 12, 16, 32, 64, 128};
+  return kDepth[std::clamp(level, 0, kPngHintedMaxLevel)];
+}
+
 // Rows filtered one way, compressed at one level: unfiltered rows at levels
 // 1-9 by the hinted encoder (formats/deflate.h) with the dither's distances,
 // the rest by libdeflate (level 0 stores; 10-12 its near-optimal parse).
@@ -154,11 +160,6 @@ std::vector<std::pair<int, int>> sample_bands(int h) {
 }
 
 }  // namespace
-
-int png_chain_depth(int level) {
-  static const int kDepth[kPngHintedMaxLevel + 1] = {0, 1, 2, 4, 8, 12, 16, 32, 64, 128};
-  return kDepth[std::clamp(level, 0, kPngHintedMaxLevel)];
-}
 
 int png_paeth_level(int level) {
   if (level <= kPngDefaultLevel) return std::min(level, 1);

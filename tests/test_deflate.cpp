@@ -137,20 +137,21 @@ TEST(Deflate, BlocksAreStoredOrFixedWhenThatIsSmaller) {
   EXPECT_LE(bytes, 2u + 5u + 4u);
 }
 
-// Frequencies like Fibonacci's make Huffman codes deeper than deflate's 15
-// bits; the lengths are limited, and zlib (which refuses an over-subscribed or
-// over-long code) reads the block.
+// Fibonacci frequencies 1, 2, 3, 5, ... beside the end-of-block symbol's 1
+// make the Huffman tree a chain 21 deep, past deflate's 15 bits (from 1, 1,
+// 2, ... the extra 1 pairs them up, 12 deep); the lengths are limited, and
+// zlib (which refuses an over-subscribed or over-long code) reads the block.
 TEST(Deflate, HuffmanLengthsAreLimitedToFifteenBits) {
   std::vector<uint8_t> in;
-  uint64_t a = 1, b = 1;
-  for (int s = 0; s < 22; ++s) {
+  uint64_t a = 1, b = 2;
+  for (int s = 0; s < 21; ++s) {
     in.insert(in.end(), size_t(a), uint8_t(s * 9));
     const uint64_t c = a + b;
     a = b;
     b = c;
   }
   std::shuffle(in.begin(), in.end(), std::mt19937(11));
-  ASSERT_LT(in.size(), size_t(1) << 16);  // one block, so one code holds all 22
+  ASSERT_LT(in.size(), size_t(1) << 16);  // one block, so one code holds all 21
   DeflateOptions literal_only;
   literal_only.chain_depth = 0;
   size_t bytes = 0;
