@@ -21,7 +21,8 @@ TriangleShader::TriangleShader(const Scene& scene, const SurfaceTriangle& tri, i
   }
   linear_ = quantity == BakeQuantity::Illuminance || !material_->textured();
   set_footprint(0.0);
-  for (int k = 0; k < 3; ++k) vertex_value_[k] = eval(k == 1, k == 2);
+  if (linear_)  // see vertex_value()
+    for (int k = 0; k < 3; ++k) vertex_value_[k] = eval(k == 1, k == 2);
   const Material& m = *material_;
   color_only_ = !linear_ && m.color_texture >= 0 && m.ktd_texture < 0 && m.self_lum_texture < 0;
   const float kd = m.kd_from_ktd ? 1.0f - m.ktd : m.kd;

@@ -28,6 +28,9 @@ public:
 
   // True when the value is linear over the triangle (no texture involved): then it
   // equals the interpolation of vertex_value(), which the bake's fast path uses.
+  // Only a linear shader's corners are evaluated (zero otherwise): a textured
+  // triangle's three lookups at level 0 were 6 % of the textured kernel at 50
+  // texels/m, for values nothing read.
   bool linear() const { return linear_; }
   glm::vec3 vertex_value(int k) const { return vertex_value_[k]; }
 
@@ -54,7 +57,7 @@ private:
   glm::vec3 factor_[3];
   glm::vec2 uv0_[3]{};
   glm::vec3 e_front_[3], e_back_[3];
-  glm::vec3 vertex_value_[3];
+  glm::vec3 vertex_value_[3]{};
   TextureSampler sampler_[3];  // per textured slot, at the level set_footprint chose
 };
 

@@ -94,7 +94,7 @@ SceneStats compute_scene_stats(const Scene& scene, const Surface& surface, size_
               const double uv_area = 0.5 * std::fabs(a.x * b.y - a.y * b.x);
               if (uv_area > 0) lum.set_footprint(max_texels_per_metre * max_texels_per_metre * area / uv_area);
             }
-            // A textured corner is sampled at the footprint's level too (vertex_value is level 0's).
+            // A textured corner is sampled at the footprint's level too (vertex_value is a linear shader's only).
             for (int v = 0; v < 3; ++v)
               a.peak(luminance_y(lum.linear() ? lum.vertex_value(v) : lum.eval(v == 1, v == 2)), luminance_y(ill.vertex_value(v)));
             for (int u = 0; u < k; ++u)
