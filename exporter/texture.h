@@ -44,6 +44,10 @@ public:
     if (!(from.x >= 0.0f && from.y >= 0.0f && from.x < float(kMaxCopy) && from.y < float(kMaxCopy))) return 0;
     const int kx = int(from.x), ky = int(from.y);
     if ((kx && a_.wrap_s != Wrap::Repeat) || (ky && a_.wrap_t != Wrap::Repeat)) return 0;
+    // A first uv whose taps leave the copy starts no run: told in floats here,
+    // before the exact tests (a texel near a chart's rim, 7.5 % of the paper
+    // scene's, went through both of them, divisions included, for a 0).
+    if (!first_inside(a_, kx, ky, from) || (two_ && !first_inside(b_, kx, ky, from))) return 0;
     const int n = inside(kx, ky, from, step, count) ? count : shorter_run(kx, ky, from, step, count);
     if (n) *tile = {copy_offset(a_, kx, ky), two_ ? copy_offset(b_, kx, ky) : 0};
     return n;
@@ -110,6 +114,15 @@ private:
   // roundings, each below half an ulp of (kx + 1) w. The margin is twice that,
   // and the bounds are compared in doubles, exactly.
   static double margin(int n, int64_t far_end) { return double(n + 8) * double(far_end) * 0x1p-23; }
+  // A necessary condition of inside(lv, kx, ky, from, from, 1): the tap
+  // coordinate at `from`, worked out as inside() does, within [kx w, kx w + w - 1)
+  // and the same for v. Those bounds are whole numbers below 2^24, exact in
+  // floats (kMaxCopyTexels); beyond that inside() says no anyway.
+  static bool first_inside(const Level& lv, int kx, int ky, glm::vec2 from) {
+    const float x0 = from.x * float(lv.width) - 0.5f, y0 = from.y * float(lv.height) - 0.5f;
+    const float lo_x = float(int64_t(kx) * lv.width), lo_y = float(int64_t(ky) * lv.height);
+    return x0 >= lo_x && x0 < lo_x + float(lv.width - 1) && y0 >= lo_y && y0 < lo_y + float(lv.height - 1);
+  }
   static bool inside(const Level& lv, int kx, int ky, glm::vec2 from, glm::vec2 to, int n) {
     const int64_t ex = int64_t(kx + 1) * lv.width, ey = int64_t(ky + 1) * lv.height;  // the copy's far ends, in texels
     if (ex > kMaxCopyTexels || ey > kMaxCopyTexels) return false;
