@@ -206,9 +206,13 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
     }
   }
 
-  // Neighbouring edge texels mostly share their nearest triangle: its shader is kept.
-  std::optional<TriangleShader> shader;
-  uint32_t shader_t = UINT32_MAX;
+  // Neighbouring edge texels mostly share their nearest triangle, or take
+  // turns between a few along the chart's rim: the last kShaders shaders are
+  // kept (with one, 54 % of the paper scene's edge texels made a new one).
+  constexpr int kShaders = 4;
+  std::optional<TriangleShader> shaders[kShaders];
+  uint32_t shader_t[kShaders] = {UINT32_MAX, UINT32_MAX, UINT32_MAX, UINT32_MAX};
+  int next_shader = 0;  // the slot a new shader replaces, round robin
   const uint8_t* const first = state.data();
   const size_t n = state.size();
   for (const uint8_t* p = first; (p = static_cast<const uint8_t*>(std::memchr(p, kEdge, n - size_t(p - first)))); ++p) {
@@ -226,13 +230,17 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
       if (d2 < best) { best = d2; best_t = t; b1 = c1; b2 = c2; if (d2 == 0.0) break; }
     }
     if (best_t == UINT32_MAX) { state[i] = kEmpty; --out->edge; continue; }  // no triangle within reach
-    if (best_t != shader_t) {
+    int slot = 0;
+    while (slot < kShaders && shader_t[slot] != best_t) ++slot;
+    if (slot == kShaders) {
+      slot = next_shader;
+      next_shader = (next_shader + 1) % kShaders;
       const SurfaceTriangle& st = surface.triangles[c.triangles[best_t]];
-      shader.emplace(scene, st, c.side, quantity);
-      set_texture_footprint(scene, st, fixed[best_t], *shader);
-      shader_t = best_t;
+      shaders[slot].emplace(scene, st, c.side, quantity);
+      set_texture_footprint(scene, st, fixed[best_t], *shaders[slot]);
+      shader_t[slot] = best_t;
     }
-    out->value[i] = non_negative(shader->eval(b1, b2));
+    out->value[i] = non_negative(shaders[slot]->eval(b1, b2));
   }
 }
 
