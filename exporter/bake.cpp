@@ -211,7 +211,8 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
   // kept (with one, 54 % of the paper scene's edge texels made a new one).
   constexpr int kShaders = 4;
   std::optional<TriangleShader> shaders[kShaders];
-  uint32_t shader_t[kShaders] = {UINT32_MAX, UINT32_MAX, UINT32_MAX, UINT32_MAX};
+  uint32_t shader_t[kShaders];
+  std::fill_n(shader_t, kShaders, UINT32_MAX);
   int next_shader = 0;  // the slot a new shader replaces, round robin
   const uint8_t* const first = state.data();
   const size_t n = state.size();

@@ -116,8 +116,8 @@ private:
   static double margin(int n, int64_t far_end) { return double(n + 8) * double(far_end) * 0x1p-23; }
   // A necessary condition of inside(lv, kx, ky, from, from, 1): the tap
   // coordinate at `from`, worked out as inside() does, within [kx w, kx w + w - 1)
-  // and the same for v. Those bounds are whole numbers below 2^24, exact in
-  // floats (kMaxCopyTexels); beyond that inside() says no anyway.
+  // and the same for v. Up to kMaxCopyTexels, where inside() stops, those
+  // bounds are whole numbers exact in floats; beyond it inside() says no anyway.
   static bool first_inside(const Level& lv, int kx, int ky, glm::vec2 from) {
     const float x0 = from.x * float(lv.width) - 0.5f, y0 = from.y * float(lv.height) - 0.5f;
     const float lo_x = float(int64_t(kx) * lv.width), lo_y = float(int64_t(ky) * lv.height);
