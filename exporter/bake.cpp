@@ -441,7 +441,7 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
     const __m128 c[3] = {_mm_mul_ps(r, f), _mm_mul_ps(g, f), _mm_mul_ps(b, f)};
     clipped += uint64_t(__builtin_popcount(unsigned(
         _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(c[0], onef), _mm_cmpgt_ps(c[1], onef)), _mm_cmpgt_ps(c[2], onef))))));
-    alignas(16) int32_t q[3][4];
+    __m128i q[3];  // each channel's bytes, one per 32-bit lane
     for (int ch = 0; ch < 3; ++ch) {
       const __m128 inside = _mm_and_ps(_mm_cmpgt_ps(c[ch], zero), _mm_cmplt_ps(c[ch], onef));
       const __m128 x = _mm_and_ps(c[ch], inside);  // 0 outside (0, 1): a safe index
@@ -450,8 +450,16 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
       const __m128 t = _mm_sub_ps(fi, _mm_cvtepi32_ps(i));
       alignas(16) int32_t idx[4];
       _mm_store_si128(reinterpret_cast<__m128i*>(idx), i);
-      const __m128 lo = _mm_setr_ps(table[idx[0]], table[idx[1]], table[idx[2]], table[idx[3]]);
-      const __m128 hi = _mm_setr_ps(table[idx[0] + 1], table[idx[1] + 1], table[idx[2] + 1], table[idx[3] + 1]);
+      // Each lane's two entries, table[idx] and table[idx + 1], in one 8-byte
+      // load, then the four pairs split into the lower and the upper entries.
+      auto pair = [table](__m128 into, int at, bool high) {
+        const __m64* p = reinterpret_cast<const __m64*>(table + at);
+        return high ? _mm_loadh_pi(into, p) : _mm_loadl_pi(into, p);
+      };
+      const __m128 p01 = pair(pair(zero, idx[0], false), idx[1], true);  // lanes 0 and 1: lo, hi, lo, hi
+      const __m128 p23 = pair(pair(zero, idx[2], false), idx[3], true);
+      const __m128 lo = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(2, 0, 2, 0));
+      const __m128 hi = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(3, 1, 3, 1));
       const __m128 lerp = _mm_add_ps(lo, _mm_mul_ps(t, _mm_sub_ps(hi, lo)));
       const __m128 toe = _mm_cmplt_ps(x, toe_end);
       const __m128 e = _mm_or_ps(_mm_and_ps(toe, _mm_mul_ps(toe_slope, x)), _mm_andnot_ps(toe, lerp));
@@ -462,13 +470,17 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
       qi = _mm_or_si128(_mm_and_si128(in, qi), _mm_and_si128(above, q255));
       const __m128i over = _mm_cmpgt_epi32(qi, q255);
       qi = _mm_or_si128(_mm_andnot_si128(over, qi), _mm_and_si128(over, q255));
-      _mm_store_si128(reinterpret_cast<__m128i*>(q[ch]), qi);
+      q[ch] = qi;
     }
-    for (int j = 0; j < 4; ++j) {
-      rgb[3 * j] = uint8_t(q[0][j]);
-      rgb[3 * j + 1] = uint8_t(q[1][j]);
-      rgb[3 * j + 2] = uint8_t(q[2][j]);
-    }
+    // Texel j's three bytes in lane j (r, g, b from the lowest), then four
+    // 4-byte stores 3 bytes apart, each byte past a texel written again by the
+    // next, and the last texel's 3 bytes alone (past them lies another chart).
+    alignas(16) uint32_t px4[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(px4),
+                    _mm_or_si128(_mm_or_si128(q[0], _mm_slli_epi32(q[1], 8)), _mm_slli_epi32(q[2], 16)));
+    static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "a lane's lowest byte is stored first");
+    for (int j = 0; j < 3; ++j) std::memcpy(rgb + 3 * j, &px4[j], 4);
+    std::memcpy(rgb + 9, &px4[3], 3);
   }
   for (; k < n; ++k, rgb += 3) clipped += map_tone_value(tone, table, value[k], px + k, py, rgb);
   return clipped;

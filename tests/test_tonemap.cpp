@@ -169,7 +169,8 @@ TEST(Srgb, FourTexelRunsGiveEachTexelsBytes) {
       for (int px = 0; px < 8; ++px)
         for (int py = 0; py < 4; ++py)
           for (size_t from = 0; from + size_t(n) <= values.size(); from += 97) {
-            std::vector<uint8_t> run(size_t(n) * 3, 7), each(size_t(n) * 3, 7);
+            // Four bytes past the run: they must keep their 7 (another chart's texels).
+            std::vector<uint8_t> run(size_t(n) * 3 + 4, 7), each(size_t(n) * 3 + 4, 7);
             const uint64_t clipped = map_reinhard_run(tone, enc.table(), values.data() + from, n, px, py, run.data());
             uint64_t expected = 0;
             for (int k = 0; k < n; ++k)
