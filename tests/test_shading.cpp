@@ -166,29 +166,35 @@ TEST(Texture, WrapPairIsEachTapsWrap) {
 // A lookup is glm's arithmetic on each component: the blend of the two taps
 // of each row by tx, of the rows by ty, of the two levels by the lod's
 // fraction, in that order, bit for bit.
+// Each wrap mode, uvs from -1.3 to 2.7: one lookup takes the wrap or, with its
+// taps in one copy, reads the copy directly (TextureSampler::operator()), and
+// both must give these floats.
 TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
-  const Texture t = test_texture(13, 7);
-  auto level = [](const TextureLevel& l, glm::vec2 uv) {  // Repeat, uv in [0, 2)
+  Texture t = test_texture(13, 7);
+  auto level = [](const TextureLevel& l, glm::vec2 uv, Wrap w) {
     const float x = uv.x * float(l.width) - 0.5f, y = uv.y * float(l.height) - 0.5f;
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
     const float tx = x - float(x0), ty = y - float(y0);
-    auto at = [&](int i, int j) {
-      return l.texels[size_t(wrapped(j, l.height, Wrap::Repeat)) * l.width + size_t(wrapped(i, l.width, Wrap::Repeat))];
-    };
+    auto at = [&](int i, int j) { return l.texels[size_t(wrapped(j, l.height, w)) * l.width + size_t(wrapped(i, l.width, w))]; };
     const glm::vec4 top = at(x0, y0) + (at(x0 + 1, y0) - at(x0, y0)) * tx;
     const glm::vec4 bottom = at(x0, y0 + 1) + (at(x0 + 1, y0 + 1) - at(x0, y0 + 1)) * tx;
     return top + (bottom - top) * ty;
   };
   uint64_t rng = 7;
   auto next = [&rng] { rng = rng * 6364136223846793005ull + 1442695040888963407ull; return float(rng >> 40) / float(1 << 24); };
-  for (int k = 0; k < 2000; ++k) {
-    const glm::vec2 uv(2.0f * next(), 2.0f * next());
-    const glm::vec4 one = sample_level(t.levels[0], Wrap::Repeat, Wrap::Repeat, uv), want_one = level(t.levels[0], uv);
-    ASSERT_EQ(std::memcmp(&one, &want_one, sizeof one), 0) << uv.x << ", " << uv.y;
-    const float lod = 0.25f + 0.5f * next();  // between levels 0 and 1
-    const glm::vec4 a = level(t.levels[0], uv), b = level(t.levels[1], uv);
-    const glm::vec4 want = a + (b - a) * lod, got = sample_texture(t, uv, lod);
-    ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << uv.x << ", " << uv.y << " lod " << lod;
+  for (Wrap w : {Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat}) {
+    t.wrap_s = t.wrap_t = w;
+    for (int k = 0; k < 4000; ++k) {
+      const glm::vec2 uv(4.0f * next() - 1.3f, 4.0f * next() - 1.3f);
+      const glm::vec4 one = sample_level(t.levels[0], w, w, uv), want_one = level(t.levels[0], uv, w);
+      ASSERT_EQ(std::memcmp(&one, &want_one, sizeof one), 0) << int(w) << ": " << uv.x << ", " << uv.y;
+      const glm::vec4 at0 = sample_texture(t, uv, 0.0f);  // one level
+      ASSERT_EQ(std::memcmp(&at0, &want_one, sizeof at0), 0) << int(w) << ": " << uv.x << ", " << uv.y;
+      const float lod = 0.25f + 0.5f * next();  // between levels 0 and 1
+      const glm::vec4 a = level(t.levels[0], uv, w), b = level(t.levels[1], uv, w);
+      const glm::vec4 want = a + (b - a) * lod, got = sample_texture(t, uv, lod);
+      ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << int(w) << ": " << uv.x << ", " << uv.y << " lod " << lod;
+    }
   }
 }
 
