@@ -166,9 +166,7 @@ TEST(Texture, WrapPairIsEachTapsWrap) {
 // A lookup is glm's arithmetic on each component: the blend of the two taps
 // of each row by tx, of the rows by ty, of the two levels by the lod's
 // fraction, in that order, bit for bit.
-// Each wrap mode, uvs from -1.3 to 2.7: one lookup takes the wrap or, with its
-// taps in one copy, reads the copy directly (TextureSampler::operator()), and
-// both must give these floats.
+// Each wrap mode, uvs from -1.3 to 2.7, at one level and between two.
 TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
   Texture t = test_texture(13, 7);
   auto level = [](const TextureLevel& l, glm::vec2 uv, Wrap w) {
