@@ -248,6 +248,7 @@ private:
     const Fan* end() const { return all.data() + n; }
     size_t size() const { return n; }
     const Fan& operator[](size_t i) const { return all[i]; }
+    Fan& operator[](size_t i) { return all[i]; }
     Fan& back() { return all[n - 1]; }
     void clear() { n = 0; }
     void push(uint32_t region) {
@@ -410,7 +411,7 @@ private:
       fans.back().tris.push_back(t);
     }
     for (size_t i = 0; i < fans.size(); ++i)
-      if (!make_fan(v, fans.all[i], s.np)) return false;
+      if (!make_fan(v, fans[i], s.np)) return false;
     std::vector<uint32_t>& candidates = s.candidates;
     candidates.clear();
     const glm::dvec3& pv = position_[v];

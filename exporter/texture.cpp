@@ -38,8 +38,8 @@ int TextureSampler::shorter_run(int kx, int ky, glm::vec2 from, glm::vec2 step, 
   for (const Level* lv : {&a_, &b_}) {
     if (lv == &b_ && !two_) break;
     const double w = lv->width, h = lv->height, cx = double(kx) * w, cy = double(ky) * h;
-    axis(from.x * float(lv->width) - 0.5f, double(step.x) * w, cx, cx + w - 1.0, margin(count, int64_t(kx + 1) * lv->width));
-    axis(from.y * float(lv->height) - 0.5f, double(step.y) * h, cy, cy + h - 1.0, margin(count, int64_t(ky + 1) * lv->height));
+    axis(tap(from.x, lv->width), double(step.x) * w, cx, cx + w - 1.0, margin(count, int64_t(kx + 1) * lv->width));
+    axis(tap(from.y, lv->height), double(step.y) * h, cy, cy + h - 1.0, margin(count, int64_t(ky + 1) * lv->height));
   }
   for (int k = int(n); k >= std::max(1, int(n) - 1); --k)
     if (inside(kx, ky, from, step, k)) return k;

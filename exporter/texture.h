@@ -114,12 +114,16 @@ private:
   // roundings, each below half an ulp of (kx + 1) w. The margin is twice that,
   // and the bounds are compared in doubles, exactly.
   static double margin(int n, int64_t far_end) { return double(n + 8) * double(far_end) * 0x1p-23; }
+  // The tap coordinate of u along an axis of n texels (texel centres sit at
+  // (i + 0.5) / n): one expression for the lookup and for every test of where
+  // its taps fall, so the tests see the floats the lookup works with.
+  static float tap(float u, int n) { return u * float(n) - 0.5f; }
   // A necessary condition of inside(lv, kx, ky, from, from, 1): the tap
-  // coordinate at `from`, worked out as inside() does, within [kx w, kx w + w - 1)
+  // coordinate at `from` (tap(), as inside() has it) within [kx w, kx w + w - 1)
   // and the same for v. Up to kMaxCopyTexels, where inside() stops, those
   // bounds are whole numbers exact in floats; beyond it inside() says no anyway.
   static bool first_inside(const Level& lv, int kx, int ky, glm::vec2 from) {
-    const float x0 = from.x * float(lv.width) - 0.5f, y0 = from.y * float(lv.height) - 0.5f;
+    const float x0 = tap(from.x, lv.width), y0 = tap(from.y, lv.height);
     const float lo_x = float(int64_t(kx) * lv.width), lo_y = float(int64_t(ky) * lv.height);
     return x0 >= lo_x && x0 < lo_x + float(lv.width - 1) && y0 >= lo_y && y0 < lo_y + float(lv.height - 1);
   }
@@ -127,8 +131,8 @@ private:
     const int64_t ex = int64_t(kx + 1) * lv.width, ey = int64_t(ky + 1) * lv.height;  // the copy's far ends, in texels
     if (ex > kMaxCopyTexels || ey > kMaxCopyTexels) return false;
     const double mx = margin(n, ex), my = margin(n, ey);
-    const float x0 = from.x * float(lv.width) - 0.5f, x1 = to.x * float(lv.width) - 0.5f;
-    const float y0 = from.y * float(lv.height) - 0.5f, y1 = to.y * float(lv.height) - 0.5f;
+    const float x0 = tap(from.x, lv.width), x1 = tap(to.x, lv.width);
+    const float y0 = tap(from.y, lv.height), y1 = tap(to.y, lv.height);
     return double(std::min(x0, x1)) >= double(ex - lv.width) + mx && double(std::max(x0, x1)) < double(ex - 1) - mx &&
            double(std::min(y0, y1)) >= double(ey - lv.height) + my && double(std::max(y0, y1)) < double(ey - 1) - my;
   }
@@ -199,7 +203,7 @@ template <bool kInside>
     u = lv.wrap_s == Wrap::ClampToEdge ? std::clamp(u, -1.0f, 2.0f) : u - 2.0f * std::floor(0.5f * u);
   if (!kInside && !(std::fabs(v) < 1e4f))
     v = lv.wrap_t == Wrap::ClampToEdge ? std::clamp(v, -1.0f, 2.0f) : v - 2.0f * std::floor(0.5f * v);
-  float x = u * float(lv.width) - 0.5f, y = v * float(lv.height) - 0.5f;
+  float x = tap(u, lv.width), y = tap(v, lv.height);
   int x0 = kInside ? int(x) : ifloor(x), y0 = kInside ? int(y) : ifloor(y);  // inside: x, y >= 0
   float tx = x - float(x0), ty = y - float(y0);
   static_assert(sizeof(glm::vec4) == sizeof(Lanes));
