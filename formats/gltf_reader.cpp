@@ -776,7 +776,17 @@ StatusOr<Scene> read_gltf(const std::string& path, const ReadOptions& opt) {
   if (!ends_with(path, ".glb") && !ends_with(path, ".gltf")) return Status::error(path + ": not a .gltf or .glb file");
   std::ifstream f(path, std::ios::binary);
   if (!f) return Status::error(path + ": cannot be opened");
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  // A regular file is read in one call (the paper scene's JSON is 11 MB, which
+  // a byte-wise iterator copied through a vector grown by doubling).
+  std::vector<uint8_t> bytes;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    bytes.resize(size_t(st.st_size));
+    f.read(reinterpret_cast<char*>(bytes.data()), st.st_size);
+    bytes.resize(size_t(f.gcount()));  // fewer if the file shrank meanwhile
+  } else {
+    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
   std::string dir = path.find('/') == std::string::npos ? std::string(".") : path.substr(0, path.rfind('/'));
   return read_gltf_memory(bytes.data(), bytes.size(), path, dir, opt);
 }
@@ -796,12 +806,14 @@ StatusOr<Scene> read_gltf_memory(const uint8_t* data, size_t size, const std::st
     if (version != 2)
       return Status::error(path + ": glb container version " + std::to_string(version) + "; lumitex reads glTF 2.0 (version 2)");
   }
-  nlohmann::json doc = nlohmann::json::parse(prescan::json_text(data, size), nullptr, false);
-  LUMITEX_RETURN_IF_ERROR(prescan::check_declarations(path, doc, prescan::glb_bin_bytes(data, size), opt));
   std::vector<uint8_t> rewritten;
-  if (prescan::move_draco_indices(data, size, doc, &rewritten)) {
-    data = rewritten.data();
-    size = rewritten.size();
+  {  // the prescan's JSON tree is freed before tinygltf builds its own, which reuses the memory
+    nlohmann::json doc = nlohmann::json::parse(prescan::json_text(data, size), nullptr, false);
+    LUMITEX_RETURN_IF_ERROR(prescan::check_declarations(path, doc, prescan::glb_bin_bytes(data, size), opt));
+    if (prescan::move_draco_indices(data, size, doc, &rewritten)) {
+      data = rewritten.data();
+      size = rewritten.size();
+    }
   }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(keep_image_bytes, nullptr);
