@@ -196,25 +196,25 @@ struct Symbol {
   uint16_t dist;        // 0 for a literal
 };
 
-// Writes one block of `syms`, which code the `n` input bytes at `in`: with
-// their own Huffman codes, deflate's fixed ones or stored, whichever is
-// smallest (a small image's codes may cost more than they save; noise does not
-// compress).
-void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, bool last, BitWriter* bw) {
-  std::vector<uint32_t> lf(kLitLenCodes, 0), df(kDistCodes, 0);
-  uint64_t extra_bits = 0;
-  for (const Symbol& s : syms) {
-    if (!s.dist) {
-      ++lf[s.lit_or_len];
-    } else {
-      const Code l = length_code(s.lit_or_len), d = distance_code(s.dist);
-      ++lf[l.symbol];
-      ++df[d.symbol];
-      extra_bits += l.extra_bits + d.extra_bits;
-    }
-  }
-  lf[256] = 1;
+// The codes one block's symbols are written with (begin_block): its own
+// Huffman codes or deflate's fixed ones.
+struct BlockCodes {
   uint8_t lens[kLitLenCodes + kDistCodes];
+  const uint8_t* wl;  // the lengths written with: lens or kFixedLengths
+  const uint8_t* wd;
+  uint16_t lc[kFixedLitLen], dc[kDistCodes];
+};
+
+// Starts one block of symbols whose counts are lf (the end of block among
+// them) and df, with extra_bits extra bits, and which code the `n` input
+// bytes at `in`: with their own Huffman codes, deflate's fixed ones or
+// stored, whichever is smallest (a small image's codes may cost more than
+// they save; noise does not compress). Returns false when the block went out
+// stored, whole; else the caller writes the symbols with *codes, then the end
+// of block, and has room for them (BitWriter::reserve).
+bool begin_block(const std::vector<uint32_t>& lf, const std::vector<uint32_t>& df, uint64_t extra_bits, const uint8_t* in,
+                 size_t n, bool last, BitWriter* bw, BlockCodes* codes) {
+  uint8_t* const lens = codes->lens;
   uint8_t* ll = lens;
   uint8_t* dl = lens + kLitLenCodes;
   code_lengths(lf, 15, ll);
@@ -274,12 +274,16 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
       for (size_t k = 0; k < piece; ++k) bw->put(in[at + k], 8);
       at += piece;
     } while (at < n);
-    return;
+    return false;
   }
   const bool use_fixed = fixed_bits <= dynamic_bits;
-  const uint8_t* const wl = use_fixed ? fixed : ll;  // the lengths written with
-  const uint8_t* const wd = use_fixed ? fixed + kFixedLitLen : dl;
-  uint16_t lc[kFixedLitLen] = {}, dc[kDistCodes] = {}, cc[kLenCodes] = {};
+  const uint8_t* const wl = codes->wl = use_fixed ? fixed : ll;
+  const uint8_t* const wd = codes->wd = use_fixed ? fixed + kFixedLitLen : dl;
+  uint16_t* const lc = codes->lc;
+  uint16_t* const dc = codes->dc;
+  std::fill_n(lc, kFixedLitLen, uint16_t(0));
+  std::fill_n(dc, kDistCodes, uint16_t(0));
+  uint16_t cc[kLenCodes] = {};
   canonical_codes(wl, use_fixed ? kFixedLitLen : kLitLenCodes, lc);
   canonical_codes(wd, kDistCodes, dc);
 
@@ -299,18 +303,40 @@ void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, b
       if (s >= 16) bw->put(x, kRleExtra[s - 16]);
     }
   }
+  return true;
+}
+
+// A match's length and distance in the block's codes.
+inline void put_match(const BlockCodes& c, const Code& l, const Code& d, BitWriter* bw) {
+  bw->put(c.lc[l.symbol], c.wl[l.symbol]);
+  if (l.extra_bits) bw->put(l.extra, l.extra_bits);
+  bw->put(c.dc[d.symbol], c.wd[d.symbol]);
+  if (d.extra_bits) bw->put(d.extra, d.extra_bits);
+}
+
+// Writes one block of `syms`, which code the `n` input bytes at `in`
+// (begin_block chooses how).
+void write_block(const std::vector<Symbol>& syms, const uint8_t* in, size_t n, bool last, BitWriter* bw) {
+  std::vector<uint32_t> lf(kLitLenCodes, 0), df(kDistCodes, 0);
+  uint64_t extra_bits = 0;
   for (const Symbol& s : syms) {
     if (!s.dist) {
-      bw->put(lc[s.lit_or_len], wl[s.lit_or_len]);
-      continue;
+      ++lf[s.lit_or_len];
+    } else {
+      const Code l = length_code(s.lit_or_len), d = distance_code(s.dist);
+      ++lf[l.symbol];
+      ++df[d.symbol];
+      extra_bits += l.extra_bits + d.extra_bits;
     }
-    const Code l = length_code(s.lit_or_len), d = distance_code(s.dist);
-    bw->put(lc[l.symbol], wl[l.symbol]);
-    if (l.extra_bits) bw->put(l.extra, l.extra_bits);
-    bw->put(dc[d.symbol], wd[d.symbol]);
-    if (d.extra_bits) bw->put(d.extra, d.extra_bits);
   }
-  bw->put(lc[256], wl[256]);
+  lf[256] = 1;
+  BlockCodes c;
+  if (!begin_block(lf, df, extra_bits, in, n, last, bw, &c)) return;
+  for (const Symbol& s : syms) {
+    if (!s.dist) bw->put(c.lc[s.lit_or_len], c.wl[s.lit_or_len]);
+    else put_match(c, length_code(s.lit_or_len), distance_code(s.dist), bw);
+  }
+  bw->put(c.lc[256], c.wl[256]);
 }
 
 class Parser {
@@ -422,6 +448,64 @@ std::vector<uint8_t> zlib_compress_hinted(const uint8_t* data, size_t n, const D
     }
   }
   write_block(syms, data + block_start, n - block_start, true, &bw);
+  const uint32_t adler = libdeflate_adler32(1, data, n);
+  const uint8_t tail[4] = {uint8_t(adler >> 24), uint8_t(adler >> 16), uint8_t(adler >> 8), uint8_t(adler)};
+  return bw.finish(tail, 4);
+}
+
+std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t pixel) {
+  pixel = std::clamp(pixel, 1u, kWindow);
+  BitWriter bw(n + 10 * (n / 65535 + 1) + 64);
+  bw.put(0x78, 8);  // CMF: deflate, 32 KB window
+  bw.put(0x01, 8);  // FLG: fastest, check bits
+  // A block's symbols in 16 bits: a literal byte, or kMatch | length, with
+  // kOne when the match is a byte back rather than a pixel.
+  constexpr uint16_t kMatch = 0x8000, kOne = 0x4000;
+  std::vector<uint16_t> syms(kBlockSymbols);
+  const Code to_pixel = distance_code(pixel), to_one = distance_code(1);
+  std::vector<uint32_t> lf(kLitLenCodes), df(kDistCodes);
+  size_t p = 0;
+  do {
+    const size_t block_start = p;
+    std::fill(lf.begin(), lf.end(), 0u);
+    std::fill(df.begin(), df.end(), 0u);
+    uint64_t extra_bits = 0;
+    size_t k = 0;
+    // The parse: at each position a match of at least 4 bytes a pixel back,
+    // or a byte back if that is longer, else a literal.
+    for (; k < kBlockSymbols && p < n; ++k) {
+      uint32_t len = 0;
+      uint16_t one = 0;
+      if (p >= pixel && n - p >= 4) {
+        const uint32_t cur = load32(data + p), limit = uint32_t(std::min<size_t>(kMaxMatch, n - p));
+        if (load32(data + p - pixel) == cur) len = match_length(data + p + 4, data + p + 4 - pixel, limit - 4) + 4;
+        if (pixel > 1 && len < limit && load32(data + p - 1) == cur) {
+          const uint32_t l = match_length(data + p + 4, data + p + 3, limit - 4) + 4;
+          if (l > len) len = l, one = kOne;
+        }
+      }
+      if (len) {
+        const Code l = length_code(len), &d = one ? to_one : to_pixel;
+        ++lf[l.symbol];
+        ++df[d.symbol];
+        extra_bits += l.extra_bits + d.extra_bits;
+        syms[k] = uint16_t(kMatch | one | len);
+        p += len;
+      } else {
+        ++lf[data[p]];
+        syms[k] = data[p++];
+      }
+    }
+    lf[256] = 1;
+    BlockCodes c;
+    if (!begin_block(lf, df, extra_bits, data + block_start, p - block_start, p == n, &bw, &c)) continue;
+    for (size_t i = 0; i < k; ++i) {
+      const uint16_t s = syms[i];
+      if (!(s & kMatch)) bw.put(c.lc[s], c.wl[s]);
+      else put_match(c, length_code(s & 0x3fffu), s & kOne ? to_one : to_pixel, &bw);
+    }
+    bw.put(c.lc[256], c.wl[256]);
+  } while (p < n);
   const uint32_t adler = libdeflate_adler32(1, data, n);
   const uint8_t tail[4] = {uint8_t(adler >> 24), uint8_t(adler >> 16), uint8_t(adler >> 8), uint8_t(adler)};
   return bw.finish(tail, 4);

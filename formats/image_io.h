@@ -47,7 +47,8 @@ struct PngOptions {
   PngFilter filter = PngFilter::kChoose;
 };
 // The level Paeth-filtered rows are compressed at for a level of unfiltered
-// ones: 1 up to the default 7, then up to 12 at 12. Paeth residuals leave
+// ones: 1 up to the default 7, then up to 12 at 12. Level 1 is lumitex's
+// runs-only encoder (formats/deflate.h), the others libdeflate's. Paeth residuals leave
 // libdeflate's slower levels little to find (levels 1 to 4 save 2-8 % of
 // the bytes for 50-60 % more time), unfiltered dither a lot (1 to 7: 47 %).
 int png_paeth_level(int level);

@@ -60,11 +60,14 @@ int png_chain_depth(int level) {
 
 // Rows filtered one way, compressed at one level: unfiltered rows at levels
 // 1-9 by the hinted encoder (formats/deflate.h) with the dither's distances,
-// the rest by libdeflate (level 0 stores; 10-12 its near-optimal parse).
+// Paeth rows up to the default level by the runs-only encoder (deflate.h), the
+// rest by libdeflate (level 0 stores; 10-12 its near-optimal parse).
 class RowCompressor {
 public:
   RowCompressor(PngFilter filter, int level, size_t row, int bpp) {
-    if (filter == PngFilter::kNone && level >= 1 && level <= kPngHintedMaxLevel) {
+    if (filter == PngFilter::kPaeth && png_paeth_level(level) == 1) {
+      runs_ = bpp;  // libdeflate 1 found few matches but the runs, at half the speed
+    } else if (filter == PngFilter::kNone && level >= 1 && level <= kPngHintedMaxLevel) {
       hinted_ = true;
       hints_.chain_depth = png_chain_depth(level);
       // One, two and the dither's period of pixels left; 1 to 5 rows up; the
@@ -75,9 +78,10 @@ public:
       deflate_.reset(libdeflate_alloc_compressor(filter == PngFilter::kPaeth ? png_paeth_level(level) : level));
     }
   }
-  bool ok() const { return hinted_ || deflate_; }
+  bool ok() const { return runs_ || hinted_ || deflate_; }
   // A zlib stream of `raw`, or an empty vector if compression failed.
   std::vector<uint8_t> compress(const std::vector<uint8_t>& raw) const {
+    if (runs_) return zlib_compress_runs(raw.data(), raw.size(), uint32_t(runs_));
     if (hinted_) return zlib_compress_hinted(raw.data(), raw.size(), hints_);
     std::vector<uint8_t> z(libdeflate_zlib_compress_bound(deflate_.get(), raw.size()));
     z.resize(libdeflate_zlib_compress(deflate_.get(), raw.data(), raw.size(), z.data(), z.size()));
@@ -85,6 +89,7 @@ public:
   }
 
 private:
+  int runs_ = 0;  // Paeth rows by zlib_compress_runs, matches a pixel of this many bytes back
   bool hinted_ = false;
   DeflateOptions hints_;
   std::unique_ptr<libdeflate_compressor, CompressorFree> deflate_;

@@ -1,6 +1,7 @@
-// lumitex's hinted deflate encoder (formats/deflate.h), read back by zlib's
-// inflater: every kind of block it writes, the Huffman lengths at their limit,
-// matches at the window's edge, and the hints' bytes on dithered rows.
+// lumitex's deflate encoders (formats/deflate.h), read back by zlib's and
+// libdeflate's inflaters: every kind of block the hinted one writes, the
+// Huffman lengths at their limit, matches at the window's edge, the hints'
+// bytes on dithered rows; and the runs-only encoder's streams and matches.
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -189,6 +190,68 @@ TEST(Deflate, DitheredRowsWithTheirHintsAreSmallerThanWithout) {
   ASSERT_EQ(compress2(z.data(), &zn, rows.data(), uLong(rows.size()), 6), Z_OK);
   EXPECT_LT(double(hinted), 1.05 * double(zn)) << "zlib 6: " << zn;
   EXPECT_LT(double(hinted), 0.9 * double(unhinted));  // the hints, not the chain, find the rows above
+}
+
+// The runs-only encoder (Paeth rows): every input above and random mixtures,
+// at pixel sizes from 1 byte to beyond the window, inflate back.
+void expect_runs_round_trip(const std::vector<uint8_t>& in, uint32_t pixel, size_t* bytes = nullptr) {
+  const std::vector<uint8_t> z = zlib_compress_runs(in.data(), in.size(), pixel);
+  std::vector<uint8_t> back;
+  EXPECT_EQ(inflate_with_zlib(z, in.size(), &back), "");
+  EXPECT_TRUE(back == in) << in.size() << " bytes in, " << back.size() << " out (zlib), pixel " << pixel;
+  EXPECT_EQ(inflate_with_libdeflate(z, in.size(), &back), "");
+  EXPECT_TRUE(back == in) << in.size() << " bytes in, " << back.size() << " out (libdeflate), pixel " << pixel;
+  EXPECT_EQ(z, zlib_compress_runs(in.data(), in.size(), pixel));  // deterministic
+  if (bytes) *bytes = z.size();
+}
+
+TEST(Deflate, RunsOnlyStreamsInflateBack) {
+  std::mt19937 rng(99);
+  std::vector<std::vector<uint8_t>> inputs = {{}, {42}, {1, 2, 3}, {7, 7, 7, 7, 7}, {1, 2, 3, 1, 2, 3, 1, 2, 3}};
+  inputs.push_back(std::vector<uint8_t>(1 << 20, 0));  // 258-byte matches, many blocks
+  std::vector<uint8_t> noise(200000);
+  for (uint8_t& b : noise) b = uint8_t(rng());
+  inputs.push_back(noise);  // stored blocks
+  for (int k = 0; k < 60; ++k) {  // runs of bytes and of pixels of 1-6 bytes, and noise
+    std::vector<uint8_t> in;
+    const size_t n = rng() % 150000;
+    while (in.size() < n) {
+      const size_t len = 1 + rng() % 700;
+      if (rng() % 3 == 0) {
+        for (size_t i = 0; i < len; ++i) in.push_back(uint8_t(rng() % (1 + rng() % 256)));
+      } else {
+        const size_t period = 1 + rng() % 6;
+        std::vector<uint8_t> px(period);
+        for (uint8_t& b : px) b = uint8_t(rng());
+        for (size_t i = 0; i < len; ++i) in.push_back(px[i % period]);
+      }
+    }
+    inputs.push_back(in);
+  }
+  for (const std::vector<uint8_t>& in : inputs)
+    for (uint32_t pixel : {1u, 2u, 3u, 4u, 6u, 32768u, 40000u}) {
+      SCOPED_TRACE(in.size());
+      expect_runs_round_trip(in, pixel);
+    }
+}
+
+// It matches a pixel back and a byte back, nothing else: a repeated 3-byte
+// pixel shrinks to a few bytes when the pixel is 3 bytes and stays near a
+// third of its size when it is said to be 4 (no byte equals the one before
+// it: three literals, a bit and a half each); runs of 8 random bytes, which
+// repeat nothing 8 bytes back, shrink by their runs a byte back.
+TEST(Deflate, RunsOnlyMatchesAPixelOrAByteBack) {
+  std::vector<uint8_t> pixels(300000), runs(300000);
+  for (size_t i = 0; i < pixels.size(); ++i) pixels[i] = uint8_t(10 + 90 * (i % 3));
+  std::mt19937 rng(4);
+  for (size_t i = 0; i < runs.size(); i += 8) std::fill_n(runs.begin() + long(i), 8, uint8_t(rng()));
+  size_t z3 = 0, z4 = 0, z8 = 0;
+  expect_runs_round_trip(pixels, 3, &z3);
+  expect_runs_round_trip(pixels, 4, &z4);
+  expect_runs_round_trip(runs, 8, &z8);
+  EXPECT_LT(z3, pixels.size() / 100);
+  EXPECT_GT(z4, pixels.size() / 10);
+  EXPECT_LT(z8, runs.size() * 4 / 10);  // a literal and a match of 7 each 8 bytes; literals alone: about 1.0
 }
 
 }  // namespace

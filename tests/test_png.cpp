@@ -388,13 +388,14 @@ TEST(Png, RowsAreFilteredTheWayThatCompressesSmaller) {
 // The filter is chosen on half the sample's bands (4 of 8, 64 rows) when they
 // leave no doubt: Paeth more than 12 % smaller (textured, or 3/8 textured),
 // or more than 25 % larger (dithered): the filter that is smaller on the
-// whole image. Else on all 8 (1/4 textured), where Paeth must win by 6 %: the
-// choice is then within 6 % of the smaller. An image of at most 256 rows is
-// its own sample.
+// whole image. Else on all 8 (9/32 textured; with libdeflate 1 for Paeth rows
+// it was 1/4, which the runs-only encoder's larger Paeth rows now leave to
+// unfiltered ones), where Paeth must win by 6 %: the choice is then within 6 %
+// of the smaller. An image of at most 256 rows is its own sample.
 TEST(Png, HalfTheSampleDecidesWhenItLeavesNoDoubt) {
   const int w = 256, h = 1024;
   for (auto [textured_from, filter, rows] : {std::tuple{0, PngFilter::kPaeth, 64}, std::tuple{160, PngFilter::kPaeth, 64},
-                                             std::tuple{192, PngFilter::kPaeth, 128}, std::tuple{256, PngFilter::kNone, 64}}) {
+                                             std::tuple{184, PngFilter::kPaeth, 128}, std::tuple{256, PngFilter::kNone, 64}}) {
     SCOPED_TRACE(textured_from);
     const std::vector<uint8_t> px = filter_test_image(w, h, textured_from);
     StatusOr<PngFilterChoice> c = choose_png_filter(w, h, 3, px.data(), kPngDefaultLevel);
