@@ -10,6 +10,9 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "exporter/scratch.h"
 
@@ -157,6 +160,16 @@ public:
       buf_ >>= 32;
       fill_ -= 32;
     }
+  }
+  // put() without its branch, for runs of literals: 8 bytes stored each time
+  // (room for them reserved), the whole bytes among them kept.
+  void put_fast(uint32_t bits, int n) {  // n <= 32 - 8
+    buf_ |= uint64_t(bits) << fill_;
+    fill_ += n;
+    std::memcpy(out_.data() + at_, &buf_, 8);
+    at_ += size_t(fill_ >> 3);
+    buf_ >>= fill_ & ~7;
+    fill_ &= 7;
   }
   void align() { put(0, (8 - fill_ % 8) % 8); }
   // Pads to a byte; the stream, then `tail`.
@@ -474,6 +487,28 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
     // The parse: at each position a match of at least 4 bytes a pixel back,
     // or a byte back if that is longer, else a literal.
     for (; k < kBlockSymbols && p < n; ++k) {
+#if defined(__SSE2__)
+      // 16 bytes compared with those a pixel and a byte back at once: where
+      // no 4 equal bytes in a row start among the first 13 positions, those
+      // are literals (what the test below would find one at a time).
+      if (p >= pixel && n - p >= 16 && kBlockSymbols - k >= 13) {
+        const __m128i cur = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + p));
+        const uint32_t e = uint32_t(_mm_movemask_epi8(
+            _mm_cmpeq_epi8(cur, _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + p - pixel)))));
+        const uint32_t f = uint32_t(_mm_movemask_epi8(
+            _mm_cmpeq_epi8(cur, _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + p - 1)))));
+        const uint32_t starts = ((e & e >> 1 & e >> 2 & e >> 3) | (f & f >> 1 & f >> 2 & f >> 3)) & 0x1fffu;
+        const int literals = starts ? __builtin_ctz(starts) : 13;
+        for (int j = 0; j < literals; ++j, ++k) {
+          ++lf[data[p]];
+          syms[k] = data[p++];
+        }
+        if (literals == 13) {
+          --k;  // the loop's ++k
+          continue;
+        }
+      }
+#endif
       uint32_t len = 0;
       uint16_t one = 0;
       if (p >= pixel && n - p >= 4) {
@@ -499,9 +534,11 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
     lf[256] = 1;
     BlockCodes c;
     if (!begin_block(lf, df, extra_bits, data + block_start, p - block_start, p == n, &bw, &c)) continue;
+    uint32_t literal[256];  // code | length << 16
+    for (int b = 0; b < 256; ++b) literal[b] = c.lc[b] | uint32_t(c.wl[b]) << 16;
     for (size_t i = 0; i < k; ++i) {
       const uint16_t s = syms[i];
-      if (!(s & kMatch)) bw.put(c.lc[s], c.wl[s]);
+      if (!(s & kMatch)) bw.put_fast(literal[s] & 0xffffu, int(literal[s] >> 16));
       else put_match(c, length_code(s & 0x3fffu), s & kOne ? to_one : to_pixel, &bw);
     }
     bw.put(c.lc[256], c.wl[256]);
