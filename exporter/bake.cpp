@@ -335,7 +335,21 @@ void bake_chart_values(const Scene& scene, const Surface& surface, const Chart& 
             TextureSampler::Tile tile;
             const int n = tex.inside_run(uv, uv_step, end - i, &tile);
             if (n) {
-              for (const int stop = i + n; i < stop; ++i, uv += uv_step, a += a_step) {
+              const int stop = i + n;
+              // Four texels at a time, their taps found in vectors (lanes_in4);
+              // uv and A still stepped texel by texel, as below.
+              for (; stop - i >= 4; i += 4) {
+                float us[4], vs[4];
+                for (int k = 0; k < 4; ++k, uv += uv_step) us[k] = uv.x, vs[k] = uv.y;
+                Lanes t[4];
+                tex.lanes_in4(us, vs, tile, t);
+                for (int k = 0; k < 4; ++k, a += a_step) {
+                  if (state[i + k] == kOwned) { ++overlapping; continue; }
+                  state[i + k] = kOwned;
+                  store_non_negative(t[k] * a + self, &row[i + k]);
+                }
+              }
+              for (; i < stop; ++i, uv += uv_step, a += a_step) {
                 if (state[i] == kOwned) { ++overlapping; continue; }
                 state[i] = kOwned;
                 store_non_negative(tex.lanes_in(uv, tile) * a + self, &row[i]);

@@ -32,6 +32,7 @@ public:
   // that copy in each level (0 for the texture itself).
   struct Tile {
     ptrdiff_t a = 0, b = 0;
+    int kx = 0, ky = 0;  // which copy: its offset in whole textures along u and v
   };
   // The number n <= count of uvs from, from + step, ... (each the last plus
   // step, in floats, as the bake steps them) that read taps inside one copy of
@@ -49,7 +50,7 @@ public:
     // scene's, went through both of them, divisions included, for a 0).
     if (!first_inside(a_, kx, ky, from) || (two_ && !first_inside(b_, kx, ky, from))) return 0;
     const int n = inside(kx, ky, from, step, count) ? count : shorter_run(kx, ky, from, step, count);
-    if (n) *tile = {copy_offset(a_, kx, ky), two_ ? copy_offset(b_, kx, ky) : 0};
+    if (n) *tile = {copy_offset(a_, kx, ky), two_ ? copy_offset(b_, kx, ky) : 0, kx, ky};
     return n;
   }
   // The four floats of (*this)(uv), in the vector register they are computed
@@ -58,6 +59,16 @@ public:
   typedef float Lanes __attribute__((vector_size(16)));
   Lanes lanes(glm::vec2 uv) const { return sample_lanes<false>(uv, {}); }
   Lanes lanes_in(glm::vec2 uv, const Tile& tile) const { return sample_lanes<true>(uv, tile); }
+  // lanes_in at four uvs of one run, out[k] for (u[k], v[k]): the same floats,
+  // with the four texels' tap coordinates worked out in one vector each.
+  void lanes_in4(const float* u, const float* v, const Tile& tile, Lanes* out) const {
+    bilinear4(a_, u, v, tile.kx, tile.ky, out);
+    if (two_) {
+      Lanes b[4];
+      bilinear4(b_, u, v, tile.kx, tile.ky, b);
+      for (int k = 0; k < 4; ++k) out[k] = out[k] + (b[k] - out[k]) * f_;
+    }
+  }
 
 private:
   struct Level {
@@ -91,6 +102,8 @@ private:
   // tap wrapped; `shift` is the copy's offset, in texels.
   template <bool kInside>
   static Lanes bilinear(const Level& lv, glm::vec2 uv, ptrdiff_t shift);
+  // bilinear<true> at four uvs inside the copy (kx, ky).
+  static void bilinear4(const Level& lv, const float* u, const float* v, int kx, int ky, Lanes* out);
   // The copies inside_run takes: below this uv, and within 2^20 texels of the
   // level's origin, so the uvs need no bringing near (bilinear) and the tap
   // coordinates keep a precision far below the margin.
@@ -228,6 +241,34 @@ template <bool kInside>
   const Lanes top = aa + (ab - aa) * tx;
   const Lanes bottom = ba + (bb - ba) * tx;
   return top + (bottom - top) * ty;
+}
+
+// The same arithmetic as bilinear<true>, lane by lane: tap(), the truncation
+// (the taps of a copy are at x, y >= 0), the fractions; then each texel's four
+// taps and lerps as there. The copy's offset is taken off in whole texels
+// along each axis (below kMaxCopyTexels, so in ints), which is the same
+// address as bilinear's y0 w + x0 - shift.
+[[gnu::always_inline]] inline void TextureSampler::bilinear4(const Level& lv, const float* u, const float* v, int kx, int ky,
+                                                             Lanes* out) {
+  Lanes us, vs;
+  std::memcpy(&us, u, sizeof us);
+  std::memcpy(&vs, v, sizeof vs);
+  const Lanes x = us * float(lv.width) - 0.5f, y = vs * float(lv.height) - 0.5f;  // tap(), per lane
+  typedef int Ints __attribute__((vector_size(16)));
+  const Ints x0 = __builtin_convertvector(x, Ints), y0 = __builtin_convertvector(y, Ints);  // truncation
+  const Lanes tx = x - __builtin_convertvector(x0, Lanes), ty = y - __builtin_convertvector(y0, Lanes);
+  const Ints col = x0 - kx * lv.width, row = y0 - ky * lv.height;
+  for (int k = 0; k < 4; ++k) {
+    const glm::vec4* p = lv.texels + (ptrdiff_t(row[k]) * lv.width + col[k]);
+    Lanes aa, ab, ba, bb;
+    std::memcpy(&aa, p, sizeof aa);
+    std::memcpy(&ab, p + 1, sizeof ab);
+    std::memcpy(&ba, p + lv.width, sizeof ba);
+    std::memcpy(&bb, p + lv.width + 1, sizeof bb);
+    const Lanes top = aa + (ab - aa) * tx[k];
+    const Lanes bottom = ba + (bb - ba) * tx[k];
+    out[k] = top + (bottom - top) * ty[k];
+  }
 }
 
 }  // namespace lumitex

@@ -199,7 +199,8 @@ TEST(Texture, LookupIsGlmsArithmeticPerComponent) {
 // The bake's span path: a span's uvs stepped as the bake steps them, in runs
 // that inside_run gives (then read without a wrap, in the copy it names) and
 // texels between them read with the wrap, sample the same floats as with the
-// wrap everywhere, for each wrap mode, one level or two, uvs from -0.6 to 3.
+// wrap everywhere (and so do a run's groups of four through lanes_in4), for
+// each wrap mode, one level or two, uvs from -0.6 to 3.
 // A run never leaves one copy of the texture; every texel whose taps lie a
 // hundredth of a texel inside one copy in each level it reads is in a run, in the copies at
 // u or v >= 1 too where the texture repeats, and never there where it does not.
@@ -246,6 +247,19 @@ TEST(Texture, RunsInsideOneCopyReadTheWrappedTaps) {
           }
           const int kx = int(uv.x), ky = int(uv.y);
           if (kx || ky) in_copies += run;
+          // The bake's four at a time: lanes_in4 over each group of four uvs
+          // of the run gives lanes()'s floats too.
+          glm::vec2 at = uv;
+          for (int g = 0; g + 4 <= run; g += 4) {
+            float us[4], vs[4];
+            for (int k = 0; k < 4; ++k, at += step) us[k] = at.x, vs[k] = at.y;
+            TextureSampler::Lanes four[4];
+            s.lanes_in4(us, vs, tile, four);
+            for (int k = 0; k < 4; ++k) {
+              const TextureSampler::Lanes a = s.lanes({us[k], vs[k]});
+              ASSERT_EQ(std::memcmp(&a, &four[k], sizeof a), 0) << "uv " << us[k] << ", " << vs[k];
+            }
+          }
           for (const int stop = i + run; i < stop; ++i, uv += step) {
             ASSERT_EQ(int(uv.x), kx);  // one copy throughout
             ASSERT_EQ(int(uv.y), ky);
