@@ -388,10 +388,12 @@ TEST(Png, RowsAreFilteredTheWayThatCompressesSmaller) {
 // The filter is chosen on half the sample's bands (4 of 8, 64 rows) when they
 // leave no doubt: Paeth more than 12 % smaller (textured, or 3/8 textured),
 // or more than 25 % larger (dithered): the filter that is smaller on the
-// whole image. Else on all 8 (9/32 textured; with libdeflate 1 for Paeth rows
-// it was 1/4, which the runs-only encoder's larger Paeth rows now leave to
-// unfiltered ones), where Paeth must win by 6 %: the choice is then within 6 %
-// of the smaller. An image of at most 256 rows is its own sample.
+// whole image. Else on all 8 (23/32 dithered, 9/32 textured), where Paeth
+// must win by 6 %: the choice is then within 6 % of the smaller here. (With
+// libdeflate 1 for Paeth rows the mix was 1/4 textured; the runs-only
+// encoder's larger Paeth rows leave that one to unfiltered rows, 5.5 % larger,
+// and at 188/256 to unfiltered rows 8.8 % larger: docs/BENCHMARKS.md.)
+// An image of at most 256 rows is its own sample.
 TEST(Png, HalfTheSampleDecidesWhenItLeavesNoDoubt) {
   const int w = 256, h = 1024;
   for (auto [textured_from, filter, rows] : {std::tuple{0, PngFilter::kPaeth, 64}, std::tuple{160, PngFilter::kPaeth, 64},
