@@ -66,7 +66,7 @@ class RowCompressor {
 public:
   RowCompressor(PngFilter filter, int level, size_t row, int bpp) {
     if (filter == PngFilter::kPaeth && png_paeth_level(level) == 1) {
-      runs_ = bpp;  // libdeflate 1 found few matches but the runs, at half the speed
+      runs_ = bpp;  // in Paeth residuals libdeflate 1 finds little but these runs, at a third of the speed
     } else if (filter == PngFilter::kNone && level >= 1 && level <= kPngHintedMaxLevel) {
       hinted_ = true;
       hints_.chain_depth = png_chain_depth(level);
