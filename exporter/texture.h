@@ -32,7 +32,6 @@ public:
   // that copy in each level (0 for the texture itself).
   struct Tile {
     ptrdiff_t a = 0, b = 0;
-    int kx = 0, ky = 0;  // which copy: its offset in whole textures along u and v
   };
   // The number n <= count of uvs from, from + step, ... (each the last plus
   // step, in floats, as the bake steps them) that read taps inside one copy of
@@ -50,7 +49,7 @@ public:
     // scene's, went through both of them, divisions included, for a 0).
     if (!first_inside(a_, kx, ky, from) || (two_ && !first_inside(b_, kx, ky, from))) return 0;
     const int n = inside(kx, ky, from, step, count) ? count : shorter_run(kx, ky, from, step, count);
-    if (n) *tile = {copy_offset(a_, kx, ky), two_ ? copy_offset(b_, kx, ky) : 0, kx, ky};
+    if (n) *tile = {copy_offset(a_, kx, ky), two_ ? copy_offset(b_, kx, ky) : 0};
     return n;
   }
   // The four floats of (*this)(uv), in the vector register they are computed
@@ -62,10 +61,10 @@ public:
   // lanes_in at four uvs of one run, out[k] for (u[k], v[k]): the same floats,
   // with the four texels' tap coordinates worked out in one vector each.
   void lanes_in4(const float* u, const float* v, const Tile& tile, Lanes* out) const {
-    bilinear4(a_, u, v, tile.kx, tile.ky, out);
+    bilinear4(a_, u, v, tile.a, out);
     if (two_) {
       Lanes b[4];
-      bilinear4(b_, u, v, tile.kx, tile.ky, b);
+      bilinear4(b_, u, v, tile.b, b);
       for (int k = 0; k < 4; ++k) out[k] = out[k] + (b[k] - out[k]) * f_;
     }
   }
@@ -102,8 +101,20 @@ private:
   // tap wrapped; `shift` is the copy's offset, in texels.
   template <bool kInside>
   static Lanes bilinear(const Level& lv, glm::vec2 uv, ptrdiff_t shift);
-  // bilinear<true> at four uvs inside the copy (kx, ky).
-  static void bilinear4(const Level& lv, const float* u, const float* v, int kx, int ky, Lanes* out);
+  // bilinear<true> at four uvs of the copy `shift`.
+  static void bilinear4(const Level& lv, const float* u, const float* v, ptrdiff_t shift, Lanes* out);
+  // The blend of a tap's four texels (row a's two by tx, row b's two, then the
+  // rows by ty), the one bilinear() and bilinear4() make.
+  [[gnu::always_inline]] static Lanes blend(const glm::vec4* a0, const glm::vec4* a1, const glm::vec4* b0, const glm::vec4* b1, float tx, float ty) {
+    Lanes aa, ab, ba, bb;
+    std::memcpy(&aa, a0, sizeof aa);
+    std::memcpy(&ab, a1, sizeof ab);
+    std::memcpy(&ba, b0, sizeof ba);
+    std::memcpy(&bb, b1, sizeof bb);
+    const Lanes top = aa + (ab - aa) * tx;
+    const Lanes bottom = ba + (bb - ba) * tx;
+    return top + (bottom - top) * ty;
+  }
   // The copies inside_run takes: below this uv, and within 2^20 texels of the
   // level's origin, so the uvs need no bringing near (bilinear) and the tap
   // coordinates keep a precision far below the margin.
@@ -130,7 +141,9 @@ private:
   // The tap coordinate of u along an axis of n texels (texel centres sit at
   // (i + 0.5) / n): one expression for the lookup and for every test of where
   // its taps fall, so the tests see the floats the lookup works with.
-  static float tap(float u, int n) { return u * float(n) - 0.5f; }
+  // (Also on Lanes, four uvs at once: the same operations per lane.)
+  template <class T>
+  static T tap(T u, int n) { return u * float(n) - 0.5f; }
   // A necessary condition of inside(lv, kx, ky, from, from, 1): the tap
   // coordinate at `from` (tap(), as inside() has it) within [kx w, kx w + w - 1)
   // and the same for v. Up to kMaxCopyTexels, where inside() stops, those
@@ -220,54 +233,33 @@ template <bool kInside>
   int x0 = kInside ? int(x) : ifloor(x), y0 = kInside ? int(y) : ifloor(y);  // inside: x, y >= 0
   float tx = x - float(x0), ty = y - float(y0);
   static_assert(sizeof(glm::vec4) == sizeof(Lanes));
-  Lanes aa, ab, ba, bb;
   if (kInside) {  // the copy's taps (x0, y0) to (x0 + 1, y0 + 1), less its offset
     const glm::vec4* p = lv.texels + (ptrdiff_t(y0) * lv.width + x0 - shift);
-    std::memcpy(&aa, p, sizeof aa);
-    std::memcpy(&ab, p + 1, sizeof ab);
-    std::memcpy(&ba, p + lv.width, sizeof ba);
-    std::memcpy(&bb, p + lv.width + 1, sizeof bb);
-  } else {
-    int xa, xb, ya, yb;
-    wrap_pair(x0, lv.width, lv.wrap_s, &xa, &xb);
-    wrap_pair(y0, lv.height, lv.wrap_t, &ya, &yb);
-    const glm::vec4* row_a = lv.texels + size_t(ya) * lv.width;
-    const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
-    std::memcpy(&aa, row_a + xa, sizeof aa);
-    std::memcpy(&ab, row_a + xb, sizeof ab);
-    std::memcpy(&ba, row_b + xa, sizeof ba);
-    std::memcpy(&bb, row_b + xb, sizeof bb);
+    return blend(p, p + 1, p + lv.width, p + lv.width + 1, tx, ty);
   }
-  const Lanes top = aa + (ab - aa) * tx;
-  const Lanes bottom = ba + (bb - ba) * tx;
-  return top + (bottom - top) * ty;
+  int xa, xb, ya, yb;
+  wrap_pair(x0, lv.width, lv.wrap_s, &xa, &xb);
+  wrap_pair(y0, lv.height, lv.wrap_t, &ya, &yb);
+  const glm::vec4* row_a = lv.texels + size_t(ya) * lv.width;
+  const glm::vec4* row_b = lv.texels + size_t(yb) * lv.width;
+  return blend(row_a + xa, row_a + xb, row_b + xa, row_b + xb, tx, ty);
 }
 
-// The same arithmetic as bilinear<true>, lane by lane: tap(), the truncation
-// (the taps of a copy are at x, y >= 0), the fractions; then each texel's four
-// taps and lerps as there. The copy's offset is taken off in whole texels
-// along each axis (below kMaxCopyTexels, so in ints), which is the same
-// address as bilinear's y0 w + x0 - shift.
-[[gnu::always_inline]] inline void TextureSampler::bilinear4(const Level& lv, const float* u, const float* v, int kx, int ky,
+// bilinear<true>'s arithmetic lane by lane: tap(), the truncation (the taps
+// of a copy are at x, y >= 0), the fractions, then each texel's address and
+// blend as there.
+[[gnu::always_inline]] inline void TextureSampler::bilinear4(const Level& lv, const float* u, const float* v, ptrdiff_t shift,
                                                              Lanes* out) {
   Lanes us, vs;
   std::memcpy(&us, u, sizeof us);
   std::memcpy(&vs, v, sizeof vs);
-  const Lanes x = us * float(lv.width) - 0.5f, y = vs * float(lv.height) - 0.5f;  // tap(), per lane
+  const Lanes x = tap(us, lv.width), y = tap(vs, lv.height);
   typedef int Ints __attribute__((vector_size(16)));
   const Ints x0 = __builtin_convertvector(x, Ints), y0 = __builtin_convertvector(y, Ints);  // truncation
   const Lanes tx = x - __builtin_convertvector(x0, Lanes), ty = y - __builtin_convertvector(y0, Lanes);
-  const Ints col = x0 - kx * lv.width, row = y0 - ky * lv.height;
   for (int k = 0; k < 4; ++k) {
-    const glm::vec4* p = lv.texels + (ptrdiff_t(row[k]) * lv.width + col[k]);
-    Lanes aa, ab, ba, bb;
-    std::memcpy(&aa, p, sizeof aa);
-    std::memcpy(&ab, p + 1, sizeof ab);
-    std::memcpy(&ba, p + lv.width, sizeof ba);
-    std::memcpy(&bb, p + lv.width + 1, sizeof bb);
-    const Lanes top = aa + (ab - aa) * tx[k];
-    const Lanes bottom = ba + (bb - ba) * tx[k];
-    out[k] = top + (bottom - top) * ty[k];
+    const glm::vec4* p = lv.texels + (ptrdiff_t(y0[k]) * lv.width + x0[k] - shift);
+    out[k] = blend(p, p + 1, p + lv.width, p + lv.width + 1, tx[k], ty[k]);
   }
 }
 

@@ -423,6 +423,13 @@ private:
   size_t inserted_ = 0;
 };
 
+// The stream's end: its bits padded to a byte, then zlib's Adler-32 of the input.
+std::vector<uint8_t> finish_zlib(BitWriter& bw, const uint8_t* data, size_t n) {
+  const uint32_t adler = libdeflate_adler32(1, data, n);
+  const uint8_t tail[4] = {uint8_t(adler >> 24), uint8_t(adler >> 16), uint8_t(adler >> 8), uint8_t(adler)};
+  return bw.finish(tail, 4);
+}
+
 }  // namespace
 
 std::vector<uint8_t> zlib_compress_hinted(const uint8_t* data, size_t n, const DeflateOptions& options) {
@@ -461,9 +468,7 @@ std::vector<uint8_t> zlib_compress_hinted(const uint8_t* data, size_t n, const D
     }
   }
   write_block(syms, data + block_start, n - block_start, true, &bw);
-  const uint32_t adler = libdeflate_adler32(1, data, n);
-  const uint8_t tail[4] = {uint8_t(adler >> 24), uint8_t(adler >> 16), uint8_t(adler >> 8), uint8_t(adler)};
-  return bw.finish(tail, 4);
+  return finish_zlib(bw, data, n);
 }
 
 std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t pixel) {
@@ -486,7 +491,7 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
     size_t k = 0;
     // The parse: at each position a match of at least 4 bytes a pixel back,
     // or a byte back if that is longer, else a literal.
-    for (; k < kBlockSymbols && p < n; ++k) {
+    while (k < kBlockSymbols && p < n) {
 #if defined(__SSE2__)
       // 16 bytes compared with those a pixel and a byte back at once: where
       // no 4 equal bytes in a row start among the first 13 positions, those
@@ -503,10 +508,7 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
           ++lf[data[p]];
           syms[k] = data[p++];
         }
-        if (literals == 13) {
-          --k;  // the loop's ++k
-          continue;
-        }
+        if (literals == 13) continue;  // else a match starts at p
       }
 #endif
       uint32_t len = 0;
@@ -524,11 +526,11 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
         ++lf[l.symbol];
         ++df[d.symbol];
         extra_bits += l.extra_bits + d.extra_bits;
-        syms[k] = uint16_t(kMatch | one | len);
+        syms[k++] = uint16_t(kMatch | one | len);
         p += len;
       } else {
         ++lf[data[p]];
-        syms[k] = data[p++];
+        syms[k++] = data[p++];
       }
     }
     lf[256] = 1;
@@ -543,9 +545,7 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
     }
     bw.put(c.lc[256], c.wl[256]);
   } while (p < n);
-  const uint32_t adler = libdeflate_adler32(1, data, n);
-  const uint8_t tail[4] = {uint8_t(adler >> 24), uint8_t(adler >> 16), uint8_t(adler >> 8), uint8_t(adler)};
-  return bw.finish(tail, 4);
+  return finish_zlib(bw, data, n);
 }
 
 }  // namespace lumitex

@@ -57,15 +57,15 @@ std::string external_file(const std::string& dir, const std::string& uri) {
   return dir + "/" + uri_decode(uri);
 }
 
-// The whole of a regular, non-empty file.
+// The whole of a regular, non-empty file, in one read; false for anything
+// else (missing, empty, a folder, a pipe).
 bool read_file(const std::string& file, std::vector<uint8_t>* out) {
   std::FILE* f = std::fopen(file.c_str(), "rb");
   if (f == nullptr) return false;
-  bool ok = std::fseek(f, 0, SEEK_END) == 0;
-  const long size = ok ? std::ftell(f) : -1;
-  ok = size > 0 && std::fseek(f, 0, SEEK_SET) == 0;
+  struct stat st {};
+  bool ok = ::fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0;
   if (ok) {
-    out->resize(size_t(size));
+    out->resize(size_t(st.st_size));
     ok = std::fread(out->data(), 1, out->size(), f) == out->size();
   }
   std::fclose(f);
@@ -774,17 +774,14 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 
 StatusOr<Scene> read_gltf(const std::string& path, const ReadOptions& opt) {
   if (!ends_with(path, ".glb") && !ends_with(path, ".gltf")) return Status::error(path + ": not a .gltf or .glb file");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Status::error(path + ": cannot be opened");
   // A regular file is read in one call (the paper scene's JSON is 11 MB, which
-  // a byte-wise iterator copied through a vector grown by doubling).
+  // a byte-wise iterator copied through a vector grown by doubling); anything
+  // else as a stream, so that an empty or unreadable one is told as before.
   std::vector<uint8_t> bytes;
-  struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
-    bytes.resize(size_t(st.st_size));
-    f.read(reinterpret_cast<char*>(bytes.data()), st.st_size);
-    bytes.resize(size_t(f.gcount()));  // fewer if the file shrank meanwhile
-  } else {
+  if (!read_file(path, &bytes)) {
+    bytes.clear();
+    std::ifstream f(path, std::ios::binary);
+    if (!f) return Status::error(path + ": cannot be opened");
     bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
   }
   std::string dir = path.find('/') == std::string::npos ? std::string(".") : path.substr(0, path.rfind('/'));
