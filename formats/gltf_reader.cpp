@@ -780,6 +780,9 @@ StatusOr<Scene> read_gltf(const std::string& path, const ReadOptions& opt) {
   std::vector<uint8_t> bytes;
   if (!read_file(path, &bytes)) {
     bytes.clear();
+    struct stat st {};
+    if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))  // a stream read of it throws
+      return Status::error(path + ": is a folder, not a file");
     std::ifstream f(path, std::ios::binary);
     if (!f) return Status::error(path + ": cannot be opened");
     bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());

@@ -149,6 +149,7 @@ std::string texture_case(const std::string& dir, const std::function<void(GltfDo
 std::vector<BadCase> catalogue() {
   return {
       {"empty file", [](const std::string& d) { write(d + "/in.gltf", ""); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "empty"}},
+      {"a folder named like a glTF file", [](const std::string& d) { fs::create_directories(d + "/in.gltf"); return d + "/in.gltf -o " + d + "/out"; }, 1, {"in.gltf", "is a folder"}},
       {"truncated glb", [](const std::string& d) { std::string b = glb_bytes(); write(d + "/in.glb", b.substr(0, b.size() / 2)); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb", "cannot be read as glTF"}},
       {"glb chunk length past the end", [](const std::string& d) { std::string b = glb_bytes(); uint32_t big = 1u << 30; std::memcpy(&b[12], &big, 4); write(d + "/in.glb", b); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb"}},
       {"glb JSON chunk is not JSON", [](const std::string& d) { std::string b = glb_bytes(); for (int i = 20; i < 40; ++i) b[i] = '#'; write(d + "/in.glb", b); return d + "/in.glb -o " + d + "/out"; }, 1, {"in.glb", "cannot be read as glTF"}},
