@@ -437,7 +437,10 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
   const __m128 dither = _mm_setr_ps(SrgbEncoder::threshold(px, py), SrgbEncoder::threshold(px + 1, py),
                                     SrgbEncoder::threshold(px + 2, py), SrgbEncoder::threshold(px + 3, py));
   const __m128i q255 = _mm_set1_epi32(255);
-  uint64_t clipped = 0;
+  // Each lane counts its clipped texels (a comparison's lane is -1 where true):
+  // a popcount per step was a libgcc call (the build targets plain x86-64),
+  // 1-2 % of a whole export.
+  __m128i clipped4 = _mm_setzero_si128();
   int k = 0;
   for (; k + 4 <= n; k += 4, rgb += 12) {
     static_assert(sizeof(glm::vec3) == 3 * sizeof(float), "texel values are read as floats");
@@ -453,8 +456,8 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
     const __m128 f = _mm_and_ps(_mm_movelh_ps(factor(_mm_cvtps_pd(y)), factor(_mm_cvtps_pd(_mm_movehl_ps(y, y)))),
                                 _mm_cmpgt_ps(y, zero));  // 0 where !(y > 0)
     const __m128 c[3] = {_mm_mul_ps(r, f), _mm_mul_ps(g, f), _mm_mul_ps(b, f)};
-    clipped += uint64_t(__builtin_popcount(unsigned(
-        _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(c[0], onef), _mm_cmpgt_ps(c[1], onef)), _mm_cmpgt_ps(c[2], onef))))));
+    clipped4 = _mm_sub_epi32(clipped4, _mm_castps_si128(_mm_or_ps(
+                                           _mm_or_ps(_mm_cmpgt_ps(c[0], onef), _mm_cmpgt_ps(c[1], onef)), _mm_cmpgt_ps(c[2], onef))));
     __m128i q[3];  // each channel's bytes, one per 32-bit lane
     for (int ch = 0; ch < 3; ++ch) {
       const __m128 inside = _mm_and_ps(_mm_cmpgt_ps(c[ch], zero), _mm_cmplt_ps(c[ch], onef));
@@ -496,6 +499,9 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
     for (int j = 0; j < 3; ++j) std::memcpy(rgb + 3 * j, &px4[j], 4);
     std::memcpy(rgb + 9, &px4[3], 3);
   }
+  alignas(16) uint32_t lanes[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(lanes), clipped4);
+  uint64_t clipped = uint64_t(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
   for (; k < n; ++k, rgb += 3) clipped += map_tone_value(tone, table, value[k], px + k, py, rgb);
   return clipped;
 }

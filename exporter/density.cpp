@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_for.h>
+
 #include "exporter/tonemap.h"
 
 namespace lumitex {
@@ -98,6 +100,30 @@ TriangleNeed triangle_need(const Scene& s, const SurfaceTriangle& t, int side, b
   return need;
 }
 
+// What a chart's triangles need: the largest texture and detail densities,
+// the texels each at its own density would cost, and the chart's area.
+struct ChartNeed {
+  double texture = 0.0, detail = 0.0, own_cost = 0.0, area = 0.0;
+};
+
+ChartNeed chart_need(const Scene& scene, const Surface& surface, const Chart& c, const DensitySettings& st, bool illum,
+                     const DisplayScalar& display) {
+  ChartNeed need;
+  for (uint32_t t : c.triangles) {
+    TriangleNeed n = triangle_need(scene, surface.triangles[t], c.side, illum, display, st.tolerance);
+    need.texture = std::max(need.texture, n.texture);
+    need.detail = std::max(need.detail, n.detail);
+    glm::dvec3 p[3];
+    triangle_positions(scene, surface.triangles[t], p);
+    double a = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+    double d = std::min(std::max({st.texture_oversampling * n.texture, n.detail, st.min_texels_per_metre}),
+                        st.max_texels_per_metre);
+    need.own_cost += a * d * d;
+    need.area += a;
+  }
+  return need;
+}
+
 }  // namespace
 
 // Below this many texels a chart is not split for detail: the seam and its
@@ -109,31 +135,27 @@ void choose_densities(const Scene& scene, const Surface& surface, const DensityS
   const int usable = st.atlas_size - st.rect_overhead;
   std::vector<Chart> pending;
   pending.swap(charts);
+  // The given charts' needs, each chart's in its triangles' order, in parallel
+  // (one thread measured them in 0.23-0.27 s of a 2 M export); a split
+  // chart's halves are measured as they come.
+  std::vector<ChartNeed> given(pending.size());
+  tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
+    if (pending[i].wanted_texels_per_metre <= 0.0) given[i] = chart_need(scene, surface, pending[i], st, illum, display);
+  });
   // Charts are processed in order; a split chart's halves go to the back of the
   // queue and are handled the same way, so the result is deterministic.
   for (size_t i = 0; i < pending.size(); ++i) {
     Chart c = std::move(pending[i]);
     if (c.wanted_texels_per_metre <= 0.0) {
-      double tex = 0.0, detail = 0.0;
-      // Texels the chart would need if each triangle had its own density, against
-      // what one density for the whole chart (the maximum) costs.
-      double own_cost = 0.0, area = 0.0;
-      for (uint32_t t : c.triangles) {
-        TriangleNeed n = triangle_need(scene, surface.triangles[t], c.side, illum, display, st.tolerance);
-        tex = std::max(tex, n.texture);
-        detail = std::max(detail, n.detail);
-        glm::dvec3 p[3];
-        triangle_positions(scene, surface.triangles[t], p);
-        double a = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
-        double d = std::min(std::max({st.texture_oversampling * n.texture, n.detail, st.min_texels_per_metre}),
-                            st.max_texels_per_metre);
-        own_cost += a * d * d;
-        area += a;
-      }
-      c.texture_texels_per_metre = tex;
-      c.detail_texels_per_metre = detail;
+      // Texels the chart would need if each triangle had its own density
+      // (own_cost), against what one density for the whole chart (the
+      // maximum) costs.
+      const ChartNeed n = i < given.size() ? given[i] : chart_need(scene, surface, c, st, illum, display);
+      const double own_cost = n.own_cost, area = n.area;
+      c.texture_texels_per_metre = n.texture;
+      c.detail_texels_per_metre = n.detail;
       c.wanted_texels_per_metre =
-          std::max({st.scale * std::max(st.texture_oversampling * tex, detail), st.min_texels_per_metre, 1e-9});
+          std::max({st.scale * std::max(st.texture_oversampling * n.texture, n.detail), st.min_texels_per_metre, 1e-9});
       // Resolution where the detail is: a generated chart whose need is
       // concentrated in part of it (a light's spot edge on a large floor) is split
       // in two and each half judged again, while that saves at least half the
