@@ -8,6 +8,7 @@
 #include <map>
 
 #include <glm/gtc/quaternion.hpp>
+#include <tbb/parallel_for.h>
 
 #include "formats/draco_codec.h"
 #include "formats/glb_builder.h"
@@ -142,19 +143,40 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   }
 
   // Meshes: one per source node, one primitive per (atlas, side).
-  std::map<int, ordered_json> prims_by_node;
-  for (const OutputPrimitive& p : baked.output_meshes()) {
+  std::vector<const OutputPrimitive*> outputs;
+  for (const OutputPrimitive& p : baked.output_meshes()) outputs.push_back(&p);
+  auto mesh_of = [&](const OutputPrimitive& p) {
     TexturedMesh m;
     m.positions.reserve(p.positions_m.size());
     for (const glm::dvec3& q : p.positions_m) m.positions.emplace_back(q - frame.origin);
     m.uv = p.uv;
     m.indices = p.indices;
+    return m;
+  };
+  // Each primitive encoded and decoded back in parallel (thousands of them at
+  // the paper's scale: one thread took 0.15-0.3 s); the file is then written
+  // in their order, and the first failure in that order is the one told.
+  std::vector<DracoEncoded> encoded(opt.draco ? outputs.size() : 0);
+  std::vector<Status> failed(encoded.size());
+  std::vector<DecodeError> decode_error(encoded.size());
+  tbb::parallel_for(size_t(0), encoded.size(), [&](size_t i) {
+    const TexturedMesh m = mesh_of(*outputs[i]);
+    StatusOr<DracoEncoded> enc = draco_encode(m, ds);
+    if (!enc.ok()) {
+      failed[i] = enc.status();
+      return;
+    }
+    decode_error[i] = compare_meshes(m, enc.value().decoded, pos_tol);
+    encoded[i] = enc.take();
+  });
+  std::map<int, ordered_json> prims_by_node;
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const OutputPrimitive& p = *outputs[i];
     ordered_json prim;
     if (opt.draco) {
-      StatusOr<DracoEncoded> enc = draco_encode(m, ds);
-      if (!enc.ok()) return Status::error(path + ": " + enc.status().message());
-      const DracoEncoded& e = enc.value();
-      DecodeError err = compare_meshes(m, e.decoded, pos_tol);
+      if (!failed[i].ok()) return Status::error(path + ": " + failed[i].message());
+      const DracoEncoded& e = encoded[i];
+      const DecodeError& err = decode_error[i];
       if (!err.matched)
         return Status::error(path + ": Draco changed the mesh's triangles (decoding did not match" +
                              (err.flipped ? ", " + std::to_string(err.flipped) + " turned over" : std::string()) + ") at " +
@@ -175,6 +197,7 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
               {"extensions", {{"KHR_draco_mesh_compression", {{"bufferView", view},
                 {"attributes", {{"POSITION", e.position_id}, {"TEXCOORD_0", e.uv_id}}}}}}}};
     } else {
+      const TexturedMesh m = mesh_of(p);
       std::vector<float> pos, uv;
       for (const glm::vec3& q : m.positions) pos.insert(pos.end(), {q.x, q.y, q.z});
       for (const glm::vec2& q : m.uv) uv.insert(uv.end(), {q.x, q.y});
