@@ -162,9 +162,11 @@ public:
     }
   }
   // put() without its branch, for runs of literals: 8 bytes stored each time
-  // (room for them reserved), the whole bytes among them kept.
-  void put_fast(uint32_t bits, int n) {  // n <= 32 - 8
-    buf_ |= uint64_t(bits) << fill_;
+  // (room for them reserved), the whole bytes among them kept, so at most 7
+  // bits are left in the buffer. n <= 64 - the bits already there (at most
+  // 31 after put(), 7 after put_fast()).
+  void put_fast(uint64_t bits, int n) {
+    buf_ |= bits << fill_;
     fill_ += n;
     std::memcpy(out_.data() + at_, &buf_, 8);
     at_ += size_t(fill_ >> 3);
@@ -538,10 +540,25 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
     if (!begin_block(lf, df, extra_bits, data + block_start, p - block_start, p == n, &bw, &c)) continue;
     uint32_t literal[256];  // code | length << 16
     for (int b = 0; b < 256; ++b) literal[b] = c.lc[b] | uint32_t(c.wl[b]) << 16;
-    for (size_t i = 0; i < k; ++i) {
-      const uint16_t s = syms[i];
-      if (!(s & kMatch)) bw.put_fast(literal[s] & 0xffffu, int(literal[s] >> 16));
-      else put_match(c, length_code(s & 0x3fffu), s & kOne ? to_one : to_pixel, &bw);
+    // Literals up to three at a time (at most 15 bits each), gathered and
+    // then stored at once above the at most 7 bits put_fast leaves; a match's
+    // put()s may leave 31, so put_fast(0, 0) stores those first.
+    bw.put_fast(0, 0);
+    for (size_t i = 0; i < k;) {
+      if (!(syms[i] & kMatch)) {
+        uint64_t bits = 0;
+        int nbits = 0;
+        for (int m = 0; m < 3 && i < k && !(syms[i] & kMatch); ++m, ++i) {
+          const uint32_t e = literal[syms[i]];
+          bits |= uint64_t(e & 0xffffu) << nbits;
+          nbits += int(e >> 16);
+        }
+        bw.put_fast(bits, nbits);
+      } else {
+        const uint16_t s = syms[i++];
+        put_match(c, length_code(s & 0x3fffu), s & kOne ? to_one : to_pixel, &bw);
+        bw.put_fast(0, 0);
+      }
     }
     bw.put(c.lc[256], c.wl[256]);
   } while (p < n);
