@@ -484,11 +484,16 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
   std::vector<uint16_t> syms(kBlockSymbols);
   const Code to_pixel = distance_code(pixel), to_one = distance_code(1);
   std::vector<uint32_t> lf(kLitLenCodes), df(kDistCodes);
+  // The literals of a stretch counted in four histograms by position, added
+  // into lf at the block's end: residuals repeat a few byte values, and one
+  // histogram made each count wait for the last one's store.
+  uint32_t counts[4][256];
   size_t p = 0;
   do {
     const size_t block_start = p;
     std::fill(lf.begin(), lf.end(), 0u);
     std::fill(df.begin(), df.end(), 0u);
+    std::memset(counts, 0, sizeof counts);
     uint64_t extra_bits = 0;
     size_t k = 0;
     // The parse: at each position a match of at least 4 bytes a pixel back,
@@ -507,7 +512,7 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
         const uint32_t starts = ((e & e >> 1 & e >> 2 & e >> 3) | (f & f >> 1 & f >> 2 & f >> 3)) & 0x1fffu;
         const int literals = starts ? __builtin_ctz(starts) : 13;
         for (int j = 0; j < literals; ++j, ++k) {
-          ++lf[data[p]];
+          ++counts[j & 3][data[p]];
           syms[k] = data[p++];
         }
         if (literals == 13) continue;  // else a match starts at p
@@ -535,6 +540,7 @@ std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t 
         syms[k++] = data[p++];
       }
     }
+    for (int b = 0; b < 256; ++b) lf[b] += counts[0][b] + counts[1][b] + counts[2][b] + counts[3][b];
     lf[256] = 1;
     BlockCodes c;
     if (!begin_block(lf, df, extra_bits, data + block_start, p - block_start, p == n, &bw, &c)) continue;
