@@ -30,7 +30,7 @@ std::vector<uint8_t> zlib_compress_hinted(const uint8_t* data, size_t n, const D
 // that are rare: only runs, a match at least 4 bytes long one `pixel` (1..32768
 // bytes) back or one byte back, else a literal; then the blocks' own Huffman
 // codes as above. On the paper scene's atlases 1.10-1.12x libdeflate 1's bytes
-// (0.89x zlib 6's on the same images unfiltered) at 3.2-3.6x its speed
+// (0.89x zlib 6's on the same images unfiltered) at 4.3-4.8x its speed
 // (docs/BENCHMARKS.md). A zlib stream any inflater reads; deterministic.
 std::vector<uint8_t> zlib_compress_runs(const uint8_t* data, size_t n, uint32_t pixel);
 
