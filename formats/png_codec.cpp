@@ -21,6 +21,10 @@
 #include <utility>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "exporter/tonemap.h"
 #include "formats/deflate.h"
 #include "formats/image_io.h"
@@ -95,10 +99,34 @@ private:
   std::unique_ptr<libdeflate_compressor, CompressorFree> deflate_;
 };
 
+#if defined(__SSE2__)
+// Paeth's predictor of 16 bytes at once, in bytes: pa = |b - c| and
+// pb = |a - c| exactly; pc = |(b - c) + (a - c)| is pa + pb where the two
+// differences have the same sign (saturated at 255: pa and pb are at most 255,
+// so they compare with it as with the true sum) and |pa - pb| where they do
+// not. Then a where pa <= pb and pa <= pc, else b where pb <= pc, else c, as
+// PNG 9.4 says.
+inline __m128i paeth16(__m128i a, __m128i b, __m128i c) {
+  auto absdiff = [](__m128i x, __m128i y) { return _mm_or_si128(_mm_subs_epu8(x, y), _mm_subs_epu8(y, x)); };
+  auto le = [](__m128i x, __m128i y) { return _mm_cmpeq_epi8(_mm_min_epu8(x, y), x); };  // x <= y, unsigned
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i pa = absdiff(b, c), pb = absdiff(a, c);
+  const __m128i b_below_c = _mm_cmpeq_epi8(_mm_subs_epu8(c, b), zero);  // b >= c
+  const __m128i a_below_c = _mm_cmpeq_epi8(_mm_subs_epu8(c, a), zero);  // a >= c
+  const __m128i same = _mm_cmpeq_epi8(b_below_c, a_below_c);
+  const __m128i pc = _mm_or_si128(_mm_and_si128(same, _mm_adds_epu8(pa, pb)), _mm_andnot_si128(same, absdiff(pa, pb)));
+  const __m128i take_a = _mm_and_si128(le(pa, pb), le(pa, pc));
+  const __m128i take_b = le(pb, pc);
+  const __m128i bc = _mm_or_si128(_mm_and_si128(take_b, b), _mm_andnot_si128(take_b, c));
+  return _mm_or_si128(_mm_and_si128(take_a, a), _mm_andnot_si128(take_a, bc));
+}
+#endif
+
 // Row y of the image as PNG stores it: the filter-type byte, then the row
 // unfiltered or each byte minus its Paeth predictor from the byte `bpp` to
 // the left (a), the one above (b) and above-left (c), zero outside the image
-// (ISO/IEC 15948, 9.4). Written in 16-bit lanes, so the compiler vectorises it.
+// (ISO/IEC 15948, 9.4). 16 bytes at a time in SSE2 (paeth16), the rest in
+// 16-bit lanes, which the compiler vectorises (half as many a vector).
 void filter_row(PngFilter f, const uint8_t* px, int y, size_t row, int bpp, uint8_t* out) {
   const uint8_t* cur = px + size_t(y) * row;
   if (f == PngFilter::kNone) {
@@ -120,7 +148,15 @@ void filter_row(PngFilter f, const uint8_t* px, int y, size_t row, int bpp, uint
   const uint8_t* __restrict c = up;
   const uint8_t* __restrict x = cur + bpp;
   uint8_t* __restrict r = o + bpp;
-  for (size_t i = 0; i < row - size_t(bpp); ++i) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  for (; i + 16 <= row - size_t(bpp); i += 16) {
+    auto load = [](const uint8_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); };
+    const __m128i pred = paeth16(load(a + i), load(b + i), load(c + i));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(r + i), _mm_sub_epi8(load(x + i), pred));
+  }
+#endif
+  for (; i < row - size_t(bpp); ++i) {
     const int16_t ai = a[i], bi = b[i], ci = c[i];
     int16_t pa = int16_t(bi - ci), pb = int16_t(ai - ci), pc = int16_t(ai + bi - 2 * ci);
     pa = pa < 0 ? int16_t(-pa) : pa;
