@@ -155,28 +155,44 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
   };
   // Each primitive encoded and decoded back in parallel (thousands of them at
   // the paper's scale: one thread took 0.15-0.3 s); the file is then written
-  // in their order, and the first failure in that order is the one told.
-  std::vector<DracoEncoded> encoded(opt.draco ? outputs.size() : 0);
-  std::vector<Status> failed(encoded.size());
-  std::vector<DecodeError> decode_error(encoded.size());
+  // in their order, and the first failure in that order is the one told. Of
+  // the decoded mesh only what the file says of it is kept.
+  struct Encoded {
+    Status failed;
+    DecodeError error;
+    std::vector<uint8_t> bytes;
+    int position_id = -1, uv_id = -1;
+    size_t positions = 0, uvs = 0, indices = 0;
+    std::vector<float> lo = std::vector<float>(3, 1e30f), hi = std::vector<float>(3, -1e30f);
+  };
+  std::vector<Encoded> encoded(opt.draco ? outputs.size() : 0);
   tbb::parallel_for(size_t(0), encoded.size(), [&](size_t i) {
     const TexturedMesh m = mesh_of(*outputs[i]);
     StatusOr<DracoEncoded> enc = draco_encode(m, ds);
+    Encoded& e = encoded[i];
     if (!enc.ok()) {
-      failed[i] = enc.status();
+      e.failed = enc.status();
       return;
     }
-    decode_error[i] = compare_meshes(m, enc.value().decoded, pos_tol);
-    encoded[i] = enc.take();
+    const TexturedMesh& d = enc.value().decoded;
+    e.error = compare_meshes(m, d, pos_tol);
+    for (const glm::vec3& q : d.positions)
+      for (int k = 0; k < 3; ++k) { e.lo[k] = std::min(e.lo[k], q[k]); e.hi[k] = std::max(e.hi[k], q[k]); }
+    e.positions = d.positions.size();
+    e.uvs = d.uv.size();
+    e.indices = d.indices.size();
+    e.position_id = enc.value().position_id;
+    e.uv_id = enc.value().uv_id;
+    e.bytes = std::move(enc.take().bytes);
   });
   std::map<int, ordered_json> prims_by_node;
   for (size_t i = 0; i < outputs.size(); ++i) {
     const OutputPrimitive& p = *outputs[i];
     ordered_json prim;
     if (opt.draco) {
-      if (!failed[i].ok()) return Status::error(path + ": " + failed[i].message());
-      const DracoEncoded& e = encoded[i];
-      const DecodeError& err = decode_error[i];
+      const Encoded& e = encoded[i];
+      if (!e.failed.ok()) return Status::error(path + ": " + e.failed.message());
+      const DecodeError& err = e.error;
       if (!err.matched)
         return Status::error(path + ": Draco changed the mesh's triangles (decoding did not match" +
                              (err.flipped ? ", " + std::to_string(err.flipped) + " turned over" : std::string()) + ") at " +
@@ -185,14 +201,11 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
       st.worst_position_error_m = std::max(st.worst_position_error_m, err.position);
       st.worst_uv_error_texels = std::max(st.worst_uv_error_texels, err.uv * baked.atlas_sizes[p.atlas]);
       int view = g.add_view(e.bytes.data(), e.bytes.size());
-      int pa = g.add_empty_accessor(5126, "VEC3", e.decoded.positions.size());
-      std::vector<float> lo(3, 1e30f), hi(3, -1e30f);
-      for (const glm::vec3& q : e.decoded.positions)
-        for (int k = 0; k < 3; ++k) { lo[k] = std::min(lo[k], q[k]); hi[k] = std::max(hi[k], q[k]); }
-      g.json()["accessors"][pa]["min"] = lo;
-      g.json()["accessors"][pa]["max"] = hi;
-      int ta = g.add_empty_accessor(5126, "VEC2", e.decoded.uv.size());
-      int ia = g.add_empty_accessor(5125, "SCALAR", e.decoded.indices.size());
+      int pa = g.add_empty_accessor(5126, "VEC3", e.positions);
+      g.json()["accessors"][pa]["min"] = e.lo;
+      g.json()["accessors"][pa]["max"] = e.hi;
+      int ta = g.add_empty_accessor(5126, "VEC2", e.uvs);
+      int ia = g.add_empty_accessor(5125, "SCALAR", e.indices);
       prim = {{"attributes", {{"POSITION", pa}, {"TEXCOORD_0", ta}}}, {"indices", ia}, {"material", p.atlas}, {"mode", 4},
               {"extensions", {{"KHR_draco_mesh_compression", {{"bufferView", view},
                 {"attributes", {{"POSITION", e.position_id}, {"TEXCOORD_0", e.uv_id}}}}}}}};
