@@ -136,8 +136,8 @@ void choose_densities(const Scene& scene, const Surface& surface, const DensityS
   std::vector<Chart> pending;
   pending.swap(charts);
   // The given charts' needs, each chart's in its triangles' order, in parallel
-  // (one thread measured them in 0.23-0.27 s of a 2 M export); a split
-  // chart's halves are measured as they come.
+  // (on one thread the stage took 0.23 s of the 2 M export, 0.27-0.28 s of the
+  // paper scene's); a split chart's halves are measured as they come.
   std::vector<ChartNeed> given(pending.size());
   tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
     if (pending[i].wanted_texels_per_metre <= 0.0) given[i] = chart_need(scene, surface, pending[i], st, illum, display);

@@ -154,7 +154,8 @@ Status write_gltf_output(const Scene& scene, const BakedScene& baked, const std:
     return m;
   };
   // Each primitive encoded and decoded back in parallel (thousands of them at
-  // the paper's scale: one thread took 0.15-0.3 s); the file is then written
+  // the paper's scale; on one thread the writer took 0.18-0.23 s of the 2 M
+  // export, 0.34 s of the paper scene's); the file is then written
   // in their order, and the first failure in that order is the one told. Of
   // the decoded mesh only what the file says of it is kept.
   struct Encoded {
