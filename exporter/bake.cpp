@@ -1,6 +1,6 @@
 #include "exporter/bake.h"
 
-#include <emmintrin.h>
+#include <immintrin.h>
 
 #include <algorithm>
 #include <cmath>
@@ -422,8 +422,111 @@ glm::u8vec3 chart_color(const Chart& c) {
   return glm::u8vec3(uint8_t(40 + 30 * (h & 7)), uint8_t(40 + 30 * ((h >> 3) & 7)), uint8_t(40 + 30 * ((h >> 6) & 7)));
 }
 
+namespace {
+
+// Eight texels a step, for CPUs with AVX2 (chosen at run time; the build
+// targets plain x86-64): map_reinhard_run's operations lane for lane, in its
+// order, so the bytes are the same. No FMA: "avx2" alone does not enable it,
+// so GCC cannot fuse a multiply and an add into one rounding.
+__attribute__((target("avx2"))) uint64_t map_reinhard_run8(const ToneMapper& tone, const float* table,
+                                                            const glm::vec3* value, int n, int px, int py,
+                                                            uint8_t* rgb, int* done) {
+  const double scale = tone.scale, lw = scale * tone.white_nits, inv_lw2 = 1.0 / (lw * lw);
+  const __m256d vscale = _mm256_set1_pd(scale), vinv = _mm256_set1_pd(inv_lw2), one = _mm256_set1_pd(1.0);
+  const __m256 zero = _mm256_setzero_ps(), onef = _mm256_set1_ps(1.0f),
+               lut_size = _mm256_set1_ps(float(SrgbEncoder::kLutSize));
+  const __m256 toe_end = _mm256_set1_ps(SrgbEncoder::kToeEnd), toe_slope = _mm256_set1_ps(SrgbEncoder::kToeScale);
+  const float d0 = SrgbEncoder::threshold(px, py), d1 = SrgbEncoder::threshold(px + 1, py),
+              d2 = SrgbEncoder::threshold(px + 2, py), d3 = SrgbEncoder::threshold(px + 3, py);
+  const __m256 dither = _mm256_setr_ps(d0, d1, d2, d3, d0, d1, d2, d3);  // the period of 4, twice
+  const __m256i q255 = _mm256_set1_epi32(255);
+  // Eight texels' 24 floats in three loads, regrouped by channel: a blend puts
+  // each channel's eight values in distinct lanes, a permutation in order.
+  const __m256i r_order = _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5), g_order = _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6),
+                b_order = _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7);
+  // Each 128-bit half's four texels (one 32-bit lane each, r g b from the
+  // lowest byte) packed into its lowest 12 bytes.
+  const __m256i pack3 = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
+                                         0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+  __m256i clipped8 = _mm256_setzero_si256();
+  int k = 0;
+  for (; k + 8 <= n; k += 8, rgb += 24) {
+    const float* v = &value[k].r;
+    const __m256 a = _mm256_loadu_ps(v), b8 = _mm256_loadu_ps(v + 8), c8 = _mm256_loadu_ps(v + 16);
+    const __m256 r = _mm256_permutevar8x32_ps(_mm256_blend_ps(_mm256_blend_ps(a, b8, 0x92), c8, 0x24), r_order);
+    const __m256 g = _mm256_permutevar8x32_ps(_mm256_blend_ps(_mm256_blend_ps(a, b8, 0x24), c8, 0x49), g_order);
+    const __m256 b = _mm256_permutevar8x32_ps(_mm256_blend_ps(_mm256_blend_ps(a, b8, 0x49), c8, 0x92), b_order);
+    const __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(kLumaR), r), _mm256_mul_ps(_mm256_set1_ps(kLumaG), g)),
+                                   _mm256_mul_ps(_mm256_set1_ps(kLumaB), b));  // luminance_y
+    // (A lambda would not take the function's target, so written out twice.)
+    const __m256d ls_lo = _mm256_mul_pd(vscale, _mm256_cvtps_pd(_mm256_castps256_ps128(y)));
+    const __m256d ls_hi = _mm256_mul_pd(vscale, _mm256_cvtps_pd(_mm256_extractf128_ps(y, 1)));
+    const __m128 f_lo = _mm256_cvtpd_ps(
+        _mm256_div_pd(_mm256_mul_pd(vscale, _mm256_add_pd(one, _mm256_mul_pd(ls_lo, vinv))), _mm256_add_pd(one, ls_lo)));
+    const __m128 f_hi = _mm256_cvtpd_ps(
+        _mm256_div_pd(_mm256_mul_pd(vscale, _mm256_add_pd(one, _mm256_mul_pd(ls_hi, vinv))), _mm256_add_pd(one, ls_hi)));
+    const __m256 f = _mm256_and_ps(_mm256_set_m128(f_hi, f_lo), _mm256_cmp_ps(y, zero, _CMP_GT_OQ));  // 0 where !(y > 0)
+    const __m256 c[3] = {_mm256_mul_ps(r, f), _mm256_mul_ps(g, f), _mm256_mul_ps(b, f)};
+    clipped8 = _mm256_sub_epi32(clipped8, _mm256_castps_si256(_mm256_or_ps(
+        _mm256_or_ps(_mm256_cmp_ps(c[0], onef, _CMP_GT_OQ), _mm256_cmp_ps(c[1], onef, _CMP_GT_OQ)), _mm256_cmp_ps(c[2], onef, _CMP_GT_OQ))));
+    __m256i q[3];
+    for (int ch = 0; ch < 3; ++ch) {
+      const __m256 inside = _mm256_and_ps(_mm256_cmp_ps(c[ch], zero, _CMP_GT_OQ), _mm256_cmp_ps(c[ch], onef, _CMP_LT_OQ));
+      const __m256 x = _mm256_and_ps(c[ch], inside);  // 0 outside (0, 1): a safe index
+      const __m256 fi = _mm256_mul_ps(x, lut_size);
+      const __m256i i = _mm256_cvttps_epi32(fi);
+      const __m256 t = _mm256_sub_ps(fi, _mm256_cvtepi32_ps(i));
+      // Each lane's two entries, table[i] and table[i + 1], in one 8-byte
+      // load, then split into the lower and the upper entries. AVX2's gathers
+      // were slower: the display mapping and gutters of `lumitex_bench kernel`
+      // on the 2 M scene took 0.61-0.65 s so, 0.63 with one 8-byte gather per
+      // four lanes and 0.66 with two 4-byte gathers per eight.
+      alignas(32) int32_t idx[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(idx), i);
+      auto pair = [table](int at) { return _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(table + at))); };
+      auto pairs2 = [&](int a, int b) { return _mm_movelh_ps(pair(a), pair(b)); };
+      const __m256 p03 = _mm256_set_m128(pairs2(idx[2], idx[3]), pairs2(idx[0], idx[1]));
+      const __m256 p47 = _mm256_set_m128(pairs2(idx[6], idx[7]), pairs2(idx[4], idx[5]));
+      const __m256 lo = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(p03, p47, _MM_SHUFFLE(2, 0, 2, 0))), 0xD8));
+      const __m256 hi = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(p03, p47, _MM_SHUFFLE(3, 1, 3, 1))), 0xD8));
+      const __m256 lerp = _mm256_add_ps(lo, _mm256_mul_ps(t, _mm256_sub_ps(hi, lo)));
+      const __m256 toe = _mm256_cmp_ps(x, toe_end, _CMP_LT_OQ);
+      const __m256 e = _mm256_blendv_ps(lerp, _mm256_mul_ps(toe_slope, x), toe);
+      __m256i qi = _mm256_cvttps_epi32(_mm256_add_ps(e, dither));
+      const __m256i in = _mm256_castps_si256(inside);
+      const __m256i above = _mm256_castps_si256(_mm256_cmp_ps(c[ch], onef, _CMP_GE_OQ));
+      qi = _mm256_or_si256(_mm256_and_si256(in, qi), _mm256_and_si256(above, q255));
+      q[ch] = _mm256_min_epi32(qi, q255);
+    }
+    const __m256i px8 = _mm256_shuffle_epi8(
+        _mm256_or_si256(_mm256_or_si256(q[0], _mm256_slli_epi32(q[1], 8)), _mm256_slli_epi32(q[2], 16)), pack3);
+    const __m128i lo4 = _mm256_castsi256_si128(px8), hi4 = _mm256_extracti128_si256(px8, 1);
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(rgb), lo4);
+    const uint32_t lo_tail = uint32_t(_mm_extract_epi32(lo4, 2));
+    std::memcpy(rgb + 8, &lo_tail, 4);
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(rgb + 12), hi4);
+    const uint32_t hi_tail = uint32_t(_mm_extract_epi32(hi4, 2));
+    std::memcpy(rgb + 20, &hi_tail, 4);
+  }
+  alignas(32) uint32_t lanes[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), clipped8);
+  uint64_t clipped = 0;
+  for (uint32_t l : lanes) clipped += l;
+  *done = k;
+  return clipped;
+}
+
+}  // namespace
+
 uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm::vec3* value, int n, int px, int py,
-                          uint8_t* rgb) {
+                          uint8_t* rgb, bool wide) {
+  static const bool has_avx2 = __builtin_cpu_supports("avx2");
+  uint64_t clipped_wide = 0;
+  if (wide && has_avx2 && n >= 8) {
+    int done = 0;
+    clipped_wide = map_reinhard_run8(tone, table, value, n, px, py, rgb, &done);
+    value += done, n -= done, px += done, rgb += size_t(done) * 3;  // the rest four (then one) at a time
+  }
   // Four texels a step, in SSE2: the luminance in floats, Reinhard's factor in
   // doubles, the three channels' table lerps and the dither in floats, each
   // the operations of map_tone_value in its order, so the bytes are its.
@@ -501,7 +604,7 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
   }
   alignas(16) uint32_t lanes[4];
   _mm_store_si128(reinterpret_cast<__m128i*>(lanes), clipped4);
-  uint64_t clipped = uint64_t(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
+  uint64_t clipped = clipped_wide + lanes[0] + lanes[1] + lanes[2] + lanes[3];
   for (; k < n; ++k, rgb += 3) clipped += map_tone_value(tone, table, value[k], px + k, py, rgb);
   return clipped;
 }
@@ -532,9 +635,10 @@ uint64_t map_chart_to_atlas(const ChartTexels& tx, const Chart& c, const Display
     for (int x = 0; x < w; ++x) {
       const size_t i = size_t(y) * w + x;
       if (state[i] == kEmpty) continue;
-      if (runs) {  // the run of baked texels from here, four at a time
-        int end = x + 1;
-        while (end < w && state[size_t(y) * w + end] != kEmpty) ++end;
+      if (runs) {  // the run of baked texels from here, eight or four at a time
+        static_assert(kEmpty == 0, "the run ends at the next zero byte");
+        const void* stop = std::memchr(state + i + 1, 0, size_t(w - x - 1));
+        const int end = stop ? int(static_cast<const uint8_t*>(stop) - (state + size_t(y) * w)) : w;
         clipped += map_reinhard_run(tone, srgb_table, value + i, end - x, c.x + x, ay, line + size_t(c.x + x) * 3);
         x = end - 1;
         continue;

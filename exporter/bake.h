@@ -88,10 +88,10 @@ RgbImage map_display_image(const std::vector<glm::vec3>& values, int width, int 
 glm::u8vec3 chart_color(const Chart& chart);
 
 // map_tone_value for n consecutive texels of a row from display pixel (px,
-// py), Reinhard's operator only: the same bytes, four texels at a time.
-// Returns how many clipped.
+// py), Reinhard's operator only: the same bytes, eight texels at a time on a
+// CPU with AVX2 (unless `wide` is false), else four. Returns how many clipped.
 uint64_t map_reinhard_run(const ToneMapper& tone, const float* srgb_table, const glm::vec3* values, int n, int px, int py,
-                          uint8_t* rgb);
+                          uint8_t* rgb, bool wide = true);
 
 // Writes the chart's texels into the atlas (3 bytes per texel, row stride
 // atlas_size) at the chart's rectangle and fills its gutter; returns the number

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <vector>
@@ -142,11 +143,14 @@ TEST(Srgb, EncoderEndsAndAverage) {
       }
 }
 
-// The atlases' four-texel path gives map_tone_value's bytes and clip count:
-// values from a millionth to a thousand nits (the toe, the table and the clip),
-// zeros, one channel alone, infinity; runs of 0 to 13 texels (the scalar tail)
-// from every dither phase; white at the maximum and white disabled.
-TEST(Srgb, FourTexelRunsGiveEachTexelsBytes) {
+// The atlases' eight- and four-texel paths give map_tone_value's bytes and
+// clip count: values from a millionth to a thousand nits (the toe, the table
+// and the clip), zeros, one channel alone, infinity; runs of 0 to 13 texels
+// (eight, then four, then the scalar tail) from every dither phase; white at
+// the maximum and white disabled. The eight-texel path runs only on a CPU with
+// AVX2; `wide` false keeps to the four-texel one.
+TEST(Srgb, VectorRunsGiveEachTexelsBytes) {
+  if (!__builtin_cpu_supports("avx2")) std::printf("note: no AVX2 here, the eight-texel path is not tested\n");
   SrgbEncoder enc;
   std::mt19937 rng(9);
   std::uniform_real_distribution<float> exponent(-6.0f, 3.0f);
@@ -159,6 +163,7 @@ TEST(Srgb, FourTexelRunsGiveEachTexelsBytes) {
     if (i == 500) v.b = std::numeric_limits<float>::infinity();
     values.push_back(v);
   }
+  for (bool wide : {false, true})
   for (double white : {30.0, std::numeric_limits<double>::infinity()}) {
     ToneMapper tone;
     tone.op = ToneOperator::Reinhard;
@@ -171,11 +176,11 @@ TEST(Srgb, FourTexelRunsGiveEachTexelsBytes) {
           for (size_t from = 0; from + size_t(n) <= values.size(); from += 97) {
             // Four bytes past the run: they must keep their 7 (another chart's texels).
             std::vector<uint8_t> run(size_t(n) * 3 + 4, 7), each(size_t(n) * 3 + 4, 7);
-            const uint64_t clipped = map_reinhard_run(tone, enc.table(), values.data() + from, n, px, py, run.data());
+            const uint64_t clipped = map_reinhard_run(tone, enc.table(), values.data() + from, n, px, py, run.data(), wide);
             uint64_t expected = 0;
             for (int k = 0; k < n; ++k)
               expected += map_tone_value(tone, enc.table(), values[from + size_t(k)], px + k, py, &each[size_t(k) * 3]);
-            ASSERT_EQ(run, each) << "white " << white << ", n " << n << ", px " << px << ", py " << py << ", from " << from;
+            ASSERT_EQ(run, each) << "wide " << wide << ", white " << white << ", n " << n << ", px " << px << ", py " << py << ", from " << from;
             ASSERT_EQ(clipped, expected);
             clipped_total += clipped;
           }
@@ -187,11 +192,11 @@ TEST(Srgb, FourTexelRunsGiveEachTexelsBytes) {
     for (glm::vec3& v : many) v = glm::vec3(std::pow(10.0f, exponent(rng)), std::pow(10.0f, exponent(rng)), std::pow(10.0f, exponent(rng)));
     for (int px = 0; px < 4; ++px) {
       std::vector<uint8_t> run(many.size() * 3), each(many.size() * 3);
-      const uint64_t clipped = map_reinhard_run(tone, enc.table(), many.data(), int(many.size()), px, 1, run.data());
+      const uint64_t clipped = map_reinhard_run(tone, enc.table(), many.data(), int(many.size()), px, 1, run.data(), wide);
       uint64_t expected = 0;
       for (size_t k = 0; k < many.size(); ++k)
         expected += map_tone_value(tone, enc.table(), many[k], px + int(k), 1, &each[k * 3]);
-      EXPECT_TRUE(run == each) << "white " << white << ", px " << px;
+      EXPECT_TRUE(run == each) << "wide " << wide << ", white " << white << ", px " << px;
       EXPECT_EQ(clipped, expected);
     }
   }
