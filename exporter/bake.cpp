@@ -216,20 +216,41 @@ void set_edge_values(const Scene& scene, const Surface& surface, const Chart& c,
   int next_shader = 0;  // the slot a new shader replaces, round robin
   const uint8_t* const first = state.data();
   const size_t n = state.size();
+  uint32_t last_t = UINT32_MAX;  // the last edge texel's nearest triangle
   for (const uint8_t* p = first; (p = static_cast<const uint8_t*>(std::memchr(p, kEdge, n - size_t(p - first)))); ++p) {
     const size_t i = size_t(p - first);
     const double px = double(i % W) + 0.5, py = double(i / W) + 0.5;
     const size_t cell = size_t(int(py) / kCell) * gw + size_t(int(px) / kCell);
+    // The nearest triangle, ties to the smaller index (the cell lists are in
+    // index order). The last texel's is tried first: it is mostly this one's
+    // too, and its distance lets the rest be passed over by their boxes.
     double best = std::numeric_limits<double>::max(), b1 = 0, b2 = 0;
     uint32_t best_t = UINT32_MAX;
+    auto in_box = [&](const Box& b) { return !(px < b.x0 || px > b.x1 || py < b.y0 || py > b.y1); };
+    if (last_t != UINT32_MAX && in_box(box[last_t])) {  // then it is in this cell's list
+      best = nearest_on_triangle(fixed[last_t], plane[last_t], px, py, &b1, &b2);
+      best_t = last_t;
+    }
     for (uint32_t k = cell_start[cell]; k < cell_start[cell + 1]; ++k) {
       const uint32_t t = cell_tri[k];
+      if (best == 0.0 && t > best_t) break;  // a later one at distance 0 loses the tie
+      if (t == best_t) continue;
       const Box& b = box[t];
-      if (px < b.x0 || px > b.x1 || py < b.y0 || py > b.y1) continue;
+      if (!in_box(b)) continue;
+      // The squared distance to the triangle's own box (the stored one less
+      // the reach) is at most the triangle's: one beyond the best cannot win
+      // (a margin far above the roundings of either).
+      const double dx = std::max({0.0, b.x0 + kReach - px, px - (b.x1 - kReach)});
+      const double dy = std::max({0.0, b.y0 + kReach - py, py - (b.y1 - kReach)});
+      if (dx * dx + dy * dy > best + 1e-9) continue;
       double c1, c2;
       const double d2 = nearest_on_triangle(fixed[t], plane[t], px, py, &c1, &c2);
-      if (d2 < best) { best = d2; best_t = t; b1 = c1; b2 = c2; if (d2 == 0.0) break; }
+      if (d2 < best || (d2 == best && t < best_t)) {
+        best = d2; best_t = t; b1 = c1; b2 = c2;
+        if (d2 == 0.0) break;  // ties go to the smaller index, and the list goes up
+      }
     }
+    last_t = best_t;
     if (best_t == UINT32_MAX) { state[i] = kEmpty; --out->edge; continue; }  // no triangle within reach
     int slot = 0;
     while (slot < kShaders && shader_t[slot] != best_t) ++slot;
