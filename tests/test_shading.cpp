@@ -611,6 +611,68 @@ TEST(Bake, CountsAreTheTexelsInEachState) {
   }
 }
 
+// Each edge texel holds the value at the nearest point of the chart's nearest
+// triangle to its centre (ties to the smaller index): the bake's grid, its
+// trying the last edge texel's triangle first and its passing over triangles
+// by their boxes find what a search of every triangle finds. fan_scene (thin
+// triangles, unevenly lit, so a wrong triangle shows) at three densities.
+TEST(Bake, EdgeTexelsTakeTheNearestTrianglesValue) {
+  Scene s = fan_scene(Material());
+  Surface surf = collect_surface(s);
+  size_t checked = 0;
+  for (double density : {3.3, 17.0, 61.7}) {
+    SCOPED_TRACE(density);
+    for (const Chart& c : charts_at(s, surf, density)) {
+      ChartTexels tx;
+      bake_chart_values(s, surf, c, BakeQuantity::Luminance, &tx);
+      const std::vector<FixedTriangle> fixed = chart_triangles_fixed(c);
+      for (int y = 0; y < tx.height; ++y)
+        for (int x = 0; x < tx.width; ++x) {
+          if (tx.state[size_t(y) * tx.width + x] != kEdge) continue;
+          const glm::dvec2 p(x + 0.5, y + 0.5);
+          double best = 1e300, best_b1 = 0, best_b2 = 0;
+          size_t best_t = fixed.size();
+          for (size_t t = 0; t < fixed.size(); ++t) {
+            glm::dvec2 q[3];
+            for (int k = 0; k < 3; ++k) q[k] = glm::dvec2(double(fixed[t].x[k]), double(fixed[t].y[k])) / double(kSubpixel);
+            const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0], d = p - q[0];
+            const double det = e1.x * e2.y - e1.y * e2.x;
+            if (det == 0.0) continue;  // no area in the texel grid: not an edge texel's source
+            double d2, b1, b2;
+            const double u = (d.x * e2.y - d.y * e2.x) / det, v = (e1.x * d.y - e1.y * d.x) / det;
+            if (u >= 0 && v >= 0 && u + v <= 1) {
+              d2 = 0.0, b1 = u, b2 = v;
+            } else {  // the nearest point of the three sides
+              d2 = 1e300, b1 = b2 = 0;
+              for (int k = 0; k < 3; ++k) {
+                const glm::dvec2 a = q[k], e = q[(k + 1) % 3] - a;
+                const double len2 = glm::dot(e, e);
+                const double f = len2 > 0 ? std::clamp(glm::dot(p - a, e) / len2, 0.0, 1.0) : 0.0;
+                const glm::dvec2 r = p - (a + f * e);
+                if (glm::dot(r, r) < d2) {
+                  d2 = glm::dot(r, r);
+                  double w[3] = {0, 0, 0};
+                  w[k] = 1 - f;
+                  w[(k + 1) % 3] = f;
+                  b1 = w[1], b2 = w[2];
+                }
+              }
+            }
+            if (d2 < best - 1e-9) best = d2, best_t = t, best_b1 = b1, best_b2 = b2;
+          }
+          ASSERT_LT(best_t, fixed.size());
+          TriangleShader shader(s, surf.triangles[c.triangles[best_t]], c.side, BakeQuantity::Luminance);
+          const glm::vec3 want = glm::max(shader.eval(best_b1, best_b2), glm::vec3(0.0f));
+          const glm::vec3 got = tx.value[size_t(y) * tx.width + x];
+          for (int ch = 0; ch < 3; ++ch)
+            ASSERT_NEAR(got[ch], want[ch], 1e-3f + 1e-4f * std::fabs(want[ch])) << "texel " << x << ", " << y << ", channel " << ch;
+          ++checked;
+        }
+    }
+  }
+  EXPECT_GT(checked, 100u);
+}
+
 // The bake's span loops (the untextured one and the colour-texture one, in
 // four float lanes) give the floats of glm's vec3 arithmetic stepped texel by
 // texel as they were first written: every owned texel bit for bit, on
