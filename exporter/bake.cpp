@@ -500,11 +500,13 @@ __attribute__((target("avx2"))) uint64_t map_reinhard_run8(const ToneMapper& ton
       // Each lane's two entries, table[i] and table[i + 1], in one 8-byte
       // load, then split into the lower and the upper entries. AVX2's gathers
       // were slower: the display mapping and gutters of `lumitex_bench kernel`
-      // on the 2 M scene took 0.61-0.65 s so, 0.63 with one 8-byte gather per
-      // four lanes and 0.66 with two 4-byte gathers per eight.
+      // on the 2 M scene took 0.61-0.65 s with these loads, 0.63 with one
+      // 8-byte gather per four lanes and 0.66 with two 4-byte gathers per eight.
       alignas(32) int32_t idx[8];
       _mm256_store_si256(reinterpret_cast<__m256i*>(idx), i);
-      auto pair = [table](int at) { return _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(table + at))); };
+      auto pair = [table](int at) {  // movq: _mm_loadl_epi64 reads 8 bytes at any alignment
+        return _mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(table + at)));
+      };
       auto pairs2 = [&](int a, int b) { return _mm_movelh_ps(pair(a), pair(b)); };
       const __m256 p03 = _mm256_set_m128(pairs2(idx[2], idx[3]), pairs2(idx[0], idx[1]));
       const __m256 p47 = _mm256_set_m128(pairs2(idx[6], idx[7]), pairs2(idx[4], idx[5]));
