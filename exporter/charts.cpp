@@ -242,13 +242,15 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
                                const ChartSettings& settings, ChartStats* stats, std::vector<Chart>& charts) {
   std::vector<glm::dvec3> normals(members.size());
   std::vector<double> areas(members.size());
-  for (size_t i = 0; i < members.size(); ++i) {
-    glm::dvec3 p[3];
-    triangle_positions(scene, surface.triangles[members[i]], p);
-    glm::dvec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
-    areas[i] = 0.5 * glm::length(n);
-    normals[i] = glm::normalize(n);
-  }
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, members.size(), 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      glm::dvec3 p[3];
+      triangle_positions(scene, surface.triangles[members[i]], p);
+      glm::dvec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
+      areas[i] = 0.5 * glm::length(n);
+      normals[i] = glm::normalize(n);
+    }
+  });
   std::vector<std::array<uint32_t, 3>> welded = weld_corners(scene, surface, members, [](const Primitive& pr, uint32_t v) {
     const glm::dvec3& p = pr.positions_m[v];
     return Key5{p.x, p.y, p.z, 0.0, 0.0};

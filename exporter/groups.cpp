@@ -11,40 +11,71 @@ namespace lumitex {
 template <size_t N>
 std::vector<uint32_t> weld(std::vector<std::array<double, N>> keys, uint32_t* count) {
   struct Hashed { uint64_t hash; uint32_t index; };
-  std::vector<Hashed> h(keys.size());
-  for (size_t i = 0; i < keys.size(); ++i) {
-    uint64_t x = 1469598103934665603ull;
-    for (double& v : keys[i]) {
-      v += 0.0;
-      uint64_t bits;
-      std::memcpy(&bits, &v, 8);
-      x = (x ^ bits) * 1099511628211ull;
-      x ^= x >> 29;
+  const size_t n = keys.size();
+  // Blocks of keys in parallel for every pass but the sort's own; each pass
+  // gives what its serial loop gives, so the ids do not depend on threads.
+  constexpr size_t kBlock = 1 << 16;
+  const size_t n_blocks = (n + kBlock - 1) / kBlock;
+  auto for_blocks = [n, n_blocks](auto&& body) {
+    tbb::parallel_for(size_t(0), n_blocks, [&](size_t b) { body(b, b * kBlock, std::min(n, (b + 1) * kBlock)); });
+  };
+  std::vector<Hashed> h(n);
+  for_blocks([&](size_t, size_t from, size_t to) {
+    for (size_t i = from; i < to; ++i) {
+      uint64_t x = 1469598103934665603ull;
+      for (double& v : keys[i]) {
+        v += 0.0;
+        uint64_t bits;
+        std::memcpy(&bits, &v, 8);
+        x = (x ^ bits) * 1099511628211ull;
+        x ^= x >> 29;
+      }
+      h[i] = {x, uint32_t(i)};
     }
-    h[i] = {x, uint32_t(i)};
-  }
+  });
   tbb::parallel_sort(h.begin(), h.end(), [](const Hashed& a, const Hashed& b) {
     return a.hash < b.hash || (a.hash == b.hash && a.index < b.index);
   });
   // Equal keys have equal hashes; within a run of one hash (almost always a
   // single key) keys are told apart exactly. first[i] is the first key equal
-  // to key i.
-  std::vector<uint32_t> first(keys.size());
-  for (size_t i = 0; i < h.size();) {
-    size_t j = i;
-    while (j < h.size() && h[j].hash == h[i].hash) ++j;
-    for (size_t k = i; k < j; ++k) {
-      size_t same = k;
-      for (size_t r = i; r < k; ++r)
-        if (keys[h[r].index] == keys[h[k].index]) { same = r; break; }
-      first[h[k].index] = h[same].index;
+  // to key i. A run belongs to the block it starts in.
+  std::vector<uint32_t> first(n);
+  for_blocks([&](size_t, size_t from, size_t to) {
+    size_t i = from;
+    while (i > 0 && i < to && h[i].hash == h[i - 1].hash) ++i;  // the block before holds this run
+    while (i < to) {
+      size_t j = i;
+      while (j < n && h[j].hash == h[i].hash) ++j;
+      for (size_t k = i; k < j; ++k) {
+        size_t same = k;
+        for (size_t r = i; r < k; ++r)
+          if (keys[h[r].index] == keys[h[k].index]) { same = r; break; }
+        first[h[k].index] = h[same].index;
+      }
+      i = j;
     }
-    i = j;
-  }
-  std::vector<uint32_t> id(keys.size());
-  uint32_t next = 0;
-  for (size_t i = 0; i < keys.size(); ++i) id[i] = first[i] == i ? next++ : id[first[i]];
-  if (count) *count = next;
+  });
+  // Ids in the order keys first appear: each first key's is the number of
+  // first keys before it (a block's count, then a prefix over the blocks);
+  // every other key takes its first key's.
+  std::vector<uint32_t> firsts_before(n_blocks + 1, 0);
+  for_blocks([&](size_t b, size_t from, size_t to) {
+    uint32_t c = 0;
+    for (size_t i = from; i < to; ++i) c += first[i] == i;
+    firsts_before[b + 1] = c;
+  });
+  for (size_t b = 0; b < n_blocks; ++b) firsts_before[b + 1] += firsts_before[b];
+  std::vector<uint32_t> id(n);
+  for_blocks([&](size_t b, size_t from, size_t to) {
+    uint32_t next = firsts_before[b];
+    for (size_t i = from; i < to; ++i)
+      if (first[i] == i) id[i] = next++;
+  });
+  for_blocks([&](size_t, size_t from, size_t to) {
+    for (size_t i = from; i < to; ++i)
+      if (first[i] != i) id[i] = id[first[i]];
+  });
+  if (count) *count = firsts_before[n_blocks];
   return id;
 }
 

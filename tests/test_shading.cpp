@@ -374,6 +374,21 @@ TEST(Charts, WeldGivesEqualKeysOneIdNumberedInTheOrderTheyFirstAppear) {
   const std::vector<uint32_t> pid = weld(p, &count);
   EXPECT_EQ(pid, (std::vector<uint32_t>{0, 1, 0, 1, 2}));
   EXPECT_EQ(count, 3u);
+  // 400,000 keys from 150,000 distinct ones: weld's passes run in blocks of
+  // 65,536 keys, so runs of one hash cross the blocks' edges; on 1 and 2 threads.
+  std::vector<std::array<double, 3>> many_distinct(150000);
+  for (auto& k : many_distinct) k = {double(next() % 1000), double(next() % 1000), double(next() % 4)};
+  std::vector<std::array<double, 3>> many(400000);
+  for (auto& k : many) k = many_distinct[next() % many_distinct.size()];
+  std::map<std::array<double, 3>, uint32_t> many_want;
+  std::vector<uint32_t> want_ids(many.size());
+  for (size_t i = 0; i < many.size(); ++i) want_ids[i] = many_want.insert({many[i], uint32_t(many_want.size())}).first->second;
+  for (int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    uint32_t many_count = 0;
+    EXPECT_TRUE(weld(many, &many_count) == want_ids) << threads << " thread(s)";
+    EXPECT_EQ(many_count, many_want.size());
+  }
 }
 
 TEST(Charts, ComponentsGrowInParallelInTheSerialOrder) {
