@@ -445,13 +445,13 @@ glm::u8vec3 chart_color(const Chart& c) {
 
 namespace {
 
-// Eight texels a step, for CPUs with AVX2 (chosen at run time; the build
-// targets plain x86-64): map_reinhard_run's operations lane for lane, in its
-// order, so the bytes are the same. No FMA: "avx2" alone does not enable it,
+// Eight texels a step over the whole eights of n, for CPUs with AVX2 (chosen
+// at run time; the build targets plain x86-64): map_reinhard_run's operations
+// lane for lane, in its order, so the bytes are the same. No FMA: "avx2" alone does not enable it,
 // so GCC cannot fuse a multiply and an add into one rounding.
 __attribute__((target("avx2"))) uint64_t map_reinhard_run8(const ToneMapper& tone, const float* table,
                                                             const glm::vec3* value, int n, int px, int py,
-                                                            uint8_t* rgb, int* done) {
+                                                            uint8_t* rgb) {
   const double scale = tone.scale, lw = scale * tone.white_nits, inv_lw2 = 1.0 / (lw * lw);
   const __m256d vscale = _mm256_set1_pd(scale), vinv = _mm256_set1_pd(inv_lw2), one = _mm256_set1_pd(1.0);
   const __m256 zero = _mm256_setzero_ps(), onef = _mm256_set1_ps(1.0f),
@@ -535,7 +535,6 @@ __attribute__((target("avx2"))) uint64_t map_reinhard_run8(const ToneMapper& ton
   _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), clipped8);
   uint64_t clipped = 0;
   for (uint32_t l : lanes) clipped += l;
-  *done = k;
   return clipped;
 }
 
@@ -546,8 +545,8 @@ uint64_t map_reinhard_run(const ToneMapper& tone, const float* table, const glm:
   static const bool has_avx2 = __builtin_cpu_supports("avx2");
   uint64_t clipped_wide = 0;
   if (wide && has_avx2 && n >= 8) {
-    int done = 0;
-    clipped_wide = map_reinhard_run8(tone, table, value, n, px, py, rgb, &done);
+    clipped_wide = map_reinhard_run8(tone, table, value, n, px, py, rgb);
+    const int done = n & ~7;  // the texels of its whole steps of eight
     value += done, n -= done, px += done, rgb += size_t(done) * 3;  // the rest four (then one) at a time
   }
   // Four texels a step, in SSE2: the luminance in floats, Reinhard's factor in
