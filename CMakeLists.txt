@@ -62,6 +62,7 @@ add_library(lumitex_engine STATIC
   exporter/pack.cpp
   exporter/shading.cpp
   exporter/texture.cpp
+  exporter/texture_release.cpp
   exporter/tonemap.cpp
   exporter/falsecolor.cpp
   exporter/gutter.cpp

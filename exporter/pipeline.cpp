@@ -17,6 +17,8 @@
 #include <tbb/task_arena.h>
 #include <tsl/robin_map.h>
 
+#include "exporter/texture_release.h"
+
 namespace lumitex {
 
 namespace {
@@ -158,7 +160,12 @@ std::vector<OutputPrimitive> build_output_primitives(const Scene& scene, const S
   return out;
 }
 
-StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settings, const AtlasSink& sink) {
+namespace {
+
+// bake_scene; `release` is the scene's textures when they are freed as their
+// charts are baked (bake_scene_freeing_textures), else nullptr.
+StatusOr<BakedScene> bake(const Scene& scene, std::vector<Texture>* release, const ExportSettings& settings,
+                          const AtlasSink& sink) {
   LUMITEX_RETURN_IF_ERROR(validate_scene(scene));
   std::unique_ptr<tbb::global_control> limit;
   if (settings.threads > 0)
@@ -275,6 +282,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   // Charts above kKeptChartTexels give theirs back (after their counts are
   // added), so the threads hold at most 3.4 MB each.
   tbb::enumerable_thread_specific<ChartTexels> scratch;
+  TextureRelease textures_left(scene, surface, charts, release);
   tbb::parallel_for(size_t(0), n_atlases, [&](size_t a) {
     {
       std::lock_guard<std::mutex> lock(error_mutex);
@@ -288,6 +296,7 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
       const Chart& c = charts[by_atlas[a][k]];
       ChartTexels& tx = scratch.local();  // one per thread: a chart's task never waits, so never nests another
       bake_chart_values(scene, surface, c, quantity, &tx);
+      textures_left.chart_baked(by_atlas[a][k]);
       if (!baked.empty())  // each chart writes only its own rectangle
         for (int y = 0; y < tx.height; ++y)
           for (int x = 0; x < tx.width; ++x)
@@ -340,6 +349,16 @@ StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settin
   }
   out.charts = std::move(charts);
   return out;
+}
+
+}  // namespace
+
+StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settings, const AtlasSink& sink) {
+  return bake(scene, nullptr, settings, sink);
+}
+
+StatusOr<BakedScene> bake_scene_freeing_textures(Scene& scene, const ExportSettings& settings, const AtlasSink& sink) {
+  return bake(scene, &scene.textures, settings, sink);
 }
 
 }  // namespace lumitex

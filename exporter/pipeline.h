@@ -77,6 +77,14 @@ struct BakedScene {
 };
 
 StatusOr<BakedScene> bake_scene(const Scene& scene, const ExportSettings& settings, const AtlasSink& sink);
+// bake_scene, freeing each of the scene's source textures once the last chart
+// that samples it is baked (a texture no chart samples, before the bake): the
+// atlases baked after it and the simplification reuse its memory. The same
+// BakedScene and atlases as bake_scene; afterwards scene.textures keep their
+// names, sizes and wrap modes but no levels. For a caller that samples no
+// source texture after the bake (the vertex-colour baseline and the lightmap
+// scene do). On an error some textures may already have been freed.
+StatusOr<BakedScene> bake_scene_freeing_textures(Scene& scene, const ExportSettings& settings, const AtlasSink& sink);
 
 // Scene statistics from deterministic area-weighted samples (stage 1).
 // Textures are sampled as a chart of max_texels_per_metre would sample them (0:

@@ -22,7 +22,7 @@ struct TextureLevel {
 
 struct Texture {
   std::string name;                  // for messages: URI or image name
-  std::vector<TextureLevel> levels;  // the mip chain from level first_level on; built by build_mips()
+  std::vector<TextureLevel> levels;  // the mip chain from level first_level on; built by build_mips() (empty once bake_scene_freeing_textures has freed it)
   Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
   // The source image's own size and the mip level levels[0] holds: levels finer
   // than the densest chart can reach are dropped when read (drop_finer_levels),

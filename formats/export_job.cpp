@@ -50,10 +50,11 @@ ExportOutcome run_export(const ExportJob& job) {
   ReadOptions read = job.read;
   // The atlases never sample a texture level finer than the densest chart can
   // reach; the baseline and the lightmap scene re-encode the source textures.
-  if (!job.baseline && !job.lightmap_scene) read.max_texels_per_metre = settings.density.max_texels_per_metre;
+  const bool source_textures_after_bake = job.baseline || job.lightmap_scene;
+  if (!source_textures_after_bake) read.max_texels_per_metre = settings.density.max_texels_per_metre;
   StatusOr<Scene> scene_or = read_gltf(job.input, read);
   if (!scene_or.ok()) return fail(JobFailure::Input, scene_or.status());
-  const Scene& scene = scene_or.value();
+  Scene& scene = scene_or.value();
   double read_s = seconds_since(t_read);
   log("read " + std::to_string(scene.triangle_count()) + " triangles, " + std::to_string(scene.textures.size()) +
       " textures in " + std::to_string(read_s) + " s");
@@ -99,7 +100,9 @@ ExportOutcome run_export(const ExportJob& job) {
     return s;
   };
 
-  StatusOr<BakedScene> baked_or = bake_scene(scene, settings, sink);
+  // Without those two, each source texture is freed once its last chart is baked.
+  StatusOr<BakedScene> baked_or = source_textures_after_bake ? bake_scene(scene, settings, sink)
+                                                             : bake_scene_freeing_textures(scene, settings, sink);
   if (!baked_or.ok())
     return fail(atlas_write_failed ? JobFailure::Output : JobFailure::Input, Status::error(dir.final_names(baked_or.status().message())));
   BakedScene& baked = baked_or.value();

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <numeric>
 #include <tuple>
 
@@ -888,5 +889,68 @@ TEST(Gutter, EveryTexelTakesTheExactNearestSeedOnHardMasks) {
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x)
         if (x < x0 || x >= x0 + c.w || y < y0 || y >= y0 + c.h) ASSERT_EQ(atlas[(size_t(y) * W + x) * 3], 7) << c.name;
+  }
+}
+
+// bake_scene_freeing_textures frees each source texture once its last chart is
+// baked and gives what bake_scene gives: the same atlases, byte for byte, and
+// the same report, on two threads. 24 quads in 3 rows spread over several small
+// atlases, each texture shared by quads far apart (so it is still needed after
+// its first chart), one double-sided (its back side's charts sample it too),
+// ktd and SelfLum textures, and one texture no material uses.
+TEST(Bake, FreeingTexturesAsChartsAreBakedGivesTheSameAtlases) {
+  Scene s;
+  s.source = "test";
+  s.nodes.push_back(Node{"n"});
+  const int kTextures = 5;
+  for (int t = 0; t < kTextures; ++t) s.textures.push_back(test_texture(17 + 6 * t, 11 + 4 * t));
+  for (int m = 0; m < 4; ++m) {
+    Material mat;
+    mat.color_texture = m % 3;
+    if (m == 1) mat.ktd_texture = 3, mat.ktd = 0.5f, mat.kd = 0.5f, mat.double_sided = true;
+    if (m == 2) mat.self_lum_texture = 0, mat.self_lum_nits = glm::vec3(2.0f);
+    s.materials.push_back(mat);
+  }  // texture 4: no material
+  for (int q = 0; q < 24; ++q) {
+    const double x = 1.5 * (q % 8), y = 1.5 * (q / 8);
+    Primitive p;
+    p.mesh_name = "m" + std::to_string(q);
+    p.mesh = q; p.primitive = 0; p.node = 0; p.material = q % 4;
+    p.positions_m = {{x, y, 0}, {x + 1, y, 0}, {x + 1, y + 1, 0}, {x, y + 1, 0}};
+    p.indices = {0, 1, 2, 0, 2, 3};
+    p.uv0 = {{0, 0}, {1.3f, 0}, {1.3f, 1.1f}, {0, 1.1f}};
+    p.illuminance_front_lux = {{100, 200, 300}, {900, 400, 100}, {50, 60, 70}, {700, 700, 700}};
+    p.illuminance_back_lux = {{10, 20, 30}, {40, 50, 60}, {70, 80, 90}, {15, 25, 35}};
+    s.primitives.push_back(p);
+  }
+  ExportSettings st;
+  st.threads = 2;
+  st.pack.atlas_size = 128;
+  st.density.min_texels_per_metre = st.density.max_texels_per_metre = 40.0;
+  auto run = [&](bool freeing, Scene& scene, std::map<int, std::vector<uint8_t>>* atlases) {
+    std::mutex m;
+    AtlasSink sink = [&](const AtlasImage& img) {
+      std::lock_guard<std::mutex> l(m);
+      (*atlases)[img.index].assign(img.rgb, img.rgb + size_t(img.size) * img.size * 3);
+      return Status();
+    };
+    return freeing ? bake_scene_freeing_textures(scene, st, sink) : bake_scene(scene, st, sink);
+  };
+  Scene kept = s, freed = s;
+  std::map<int, std::vector<uint8_t>> want, got;
+  StatusOr<BakedScene> a = run(false, kept, &want), b = run(true, freed, &got);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  ASSERT_GE(want.size(), 3u) << "the charts must spread over several atlases";
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(b.value().report.texels_owned, a.value().report.texels_owned);
+  EXPECT_EQ(b.value().report.texels_edge, a.value().report.texels_edge);
+  EXPECT_EQ(b.value().report.output_triangles, a.value().report.output_triangles);
+  for (int t = 0; t < kTextures; ++t) {
+    SCOPED_TRACE(t);
+    EXPECT_FALSE(kept.textures[t].levels.empty());
+    EXPECT_TRUE(freed.textures[t].levels.empty());
+    EXPECT_EQ(freed.textures[t].width(), s.textures[t].width());
+    EXPECT_EQ(freed.textures[t].height(), s.textures[t].height());
   }
 }
