@@ -56,7 +56,6 @@ void TextureRelease::free_texture(int t) {
     tex.source_height = tex.levels[0].height;
   }
   std::vector<TextureLevel>().swap(tex.levels);
-  ++freed_;
 }
 
 }  // namespace lumitex

@@ -22,8 +22,6 @@ public:
   // Chart `chart` is baked: the textures only it still needed are freed. Safe
   // to call from several threads, once per chart.
   void chart_baked(uint32_t chart);
-  // Textures freed so far.
-  size_t freed() const { return freed_.load(); }
 
 private:
   void free_texture(int t);
@@ -32,7 +30,6 @@ private:
   std::vector<uint32_t> first_;  // chart c's textures: ids_[first_[c]] .. ids_[first_[c + 1] - 1]
   std::vector<int> ids_;
   std::unique_ptr<std::atomic<uint32_t>[]> left_;  // per texture: charts that sample it, not yet baked
-  std::atomic<size_t> freed_{0};
 };
 
 }  // namespace lumitex
