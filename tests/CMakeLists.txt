@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(lumitex_tests
   test_raster.cpp
   test_shading.cpp
+  test_charts.cpp
   test_tonemap.cpp
   test_falsecolor.cpp
   test_pack.cpp
