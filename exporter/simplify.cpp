@@ -54,18 +54,10 @@ public:
 
   std::vector<OutputPrimitive> run(SimplifyStats* st) {
     gather();
+    // Each welded vertex's corners (3 t + k), ascending: the regions grow
+    // through them, and each component's triangle lists start from them.
+    corners_at_ = group_by(3 * tris_.size(), n_welded_, [this](size_t c) { return tris_[c / 3].w[c % 3]; });
     grow_regions();
-    // Each vertex's triangles, each list allocated once at its size (grown
-    // one push at a time, a vertex of six triangles took four allocations).
-    {
-      std::vector<uint32_t> count(n_welded_, 0);
-      for (const Tri& t : tris_)
-        for (uint32_t w : t.w) ++count[w];
-      inc_.assign(n_welded_, {});
-      for (uint32_t w = 0; w < n_welded_; ++w) inc_[w].reserve(count[w]);
-    }
-    for (uint32_t t = 0; t < tris_.size(); ++t)
-      for (uint32_t w : tris_[t].w) inc_[w].push_back(t);
     st->regions = regions_.size();
     // Connected pieces of the welded mesh share no vertex and no triangle, so
     // each is simplified on its own, in parallel; within one the order is fixed,
@@ -90,10 +82,26 @@ public:
       comp_of[v] = id_of_root[r];
     }
     const Groups by_comp = group_by_label(comp_of, n_comp);  // vertices ascending in each
+    // Each vertex's place in its component, where its triangle list is.
+    slot_ = std::move(comp_of);
+    for (uint32_t c = 0; c < n_comp; ++c)
+      for (uint32_t k = by_comp.offsets[c]; k < by_comp.offsets[c + 1]; ++k)
+        slot_[by_comp.members[k]] = k - by_comp.offsets[c];
     std::vector<double> deviation(n_comp, 0.0);
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(uint32_t(0), n_comp, [&](uint32_t c) {
       Scratch& s = scratch.local();  // a component's task never waits, so never nests another
+      // The component's triangle lists, in this thread's memory: only its
+      // own vertices' lists live at once, not every vertex's.
+      const uint32_t first = by_comp.offsets[c], n = by_comp.offsets[c + 1] - first;
+      if (s.inc.size() < n) s.inc.resize(n);
+      for (uint32_t k = 0; k < n; ++k) {
+        const uint32_t v = by_comp.members[first + k];
+        std::vector<uint32_t>& list = s.inc[k];
+        list.clear();
+        for (uint32_t i = corners_at_.offsets[v]; i < corners_at_.offsets[v + 1]; ++i)
+          list.push_back(corners_at_.members[i] / 3);
+      }
       for (int pass = 0; pass < 12; ++pass) {
         size_t done = 0;
         for (uint32_t k = by_comp.offsets[c]; k < by_comp.offsets[c + 1]; ++k)
@@ -125,9 +133,9 @@ private:
     size_t n_tris = 0;
     for (const OutputPrimitive& p : in_) n_tris += p.indices.size() / 3;
     tris_.reserve(n_tris);
-    tri_prim_.reserve(n_tris);
-    tri_local_.reserve(n_tris);
-    for (uint32_t p = 0; p < in_.size(); ++p)
+    first_tri_.assign(in_.size() + 1, 0);
+    for (uint32_t p = 0; p < in_.size(); ++p) {
+      first_tri_[p + 1] = first_tri_[p] + uint32_t(in_[p].indices.size() / 3);
       for (size_t t = 0; t + 2 < in_[p].indices.size(); t += 3) {
         Tri tr;
         for (int k = 0; k < 3; ++k) {
@@ -136,9 +144,8 @@ private:
         }
         tr.region = 0;
         tris_.push_back(tr);
-        tri_prim_.push_back(p);
-        tri_local_.push_back(uint32_t(t / 3));
       }
+    }
   }
 
   glm::dvec3 normal_of(const uint32_t w[3]) const {
@@ -148,20 +155,18 @@ private:
   // Connected triangles of one primitive and one chart in one plane with one affine uv.
   void grow_regions() {
     // A region is every triangle reachable from its seed through triangles
-    // that join it, so the order of the neighbours does not matter.
-    std::vector<std::array<uint32_t, 3>> welded(tris_.size());
-    for (size_t t = 0; t < tris_.size(); ++t) welded[t] = {tris_[t].w[0], tris_[t].w[1], tris_[t].w[2]};
-    const Adjacency adj = build_adjacency(welded);
-    const std::vector<uint32_t>& off = adj.offsets;
-    const std::vector<uint32_t>& nb = adj.neighbours;
+    // that join it, so the order of the neighbours does not matter: they are
+    // found through the corners at each edge's first end, as they come (a
+    // neighbour met twice is already done the second time).
+    const std::vector<uint32_t>& off = corners_at_.offsets;
+    const std::vector<uint32_t>& at = corners_at_.members;
     // A region never leaves its primitive, whose triangles are one range of
     // tris_, so the primitives grow in parallel, each with its seeds in order;
     // the regions are then numbered primitive after primitive, as one serial
     // loop over the seeds would number them. `done` is shared: a primitive
     // reads and writes only its own entries.
     std::vector<uint8_t> done(tris_.size(), 0);
-    std::vector<uint32_t> first_tri(in_.size() + 1, 0);
-    for (uint32_t p = 0; p < in_.size(); ++p) first_tri[p + 1] = first_tri[p] + uint32_t(in_[p].indices.size() / 3);
+    const std::vector<uint32_t>& first_tri = first_tri_;
     std::vector<std::vector<Region>> grown(in_.size());
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(in_.size())), [&](const tbb::blocked_range<uint32_t>& range) {
       std::vector<uint32_t> queue;
@@ -175,10 +180,10 @@ private:
           glm::dvec3 n = normal_of(tris_[seed].w);
           r.normal = glm::length(n) > 0 ? glm::normalize(n) : glm::dvec3(0.0);
           r.point = position_[tris_[seed].w[0]];
-          const uint32_t chart = op.chart[tri_local_[seed]];
+          const uint32_t chart = op.chart[seed - first_tri[prim]];
           if (charts_[chart].from_uv1) {
             r.check_uv = true;
-            const uint32_t* li = &op.indices[3 * tri_local_[seed]];
+            const uint32_t* li = &op.indices[3 * size_t(seed - first_tri[prim])];
             r.e1 = op.positions_m[li[1]] - op.positions_m[li[0]];
             r.e2 = op.positions_m[li[2]] - op.positions_m[li[0]];
             r.point = op.positions_m[li[0]];
@@ -194,14 +199,21 @@ private:
           queue.assign(1, seed);
           const bool usable = glm::length(n) > 0 && (!r.check_uv || r.det > 0);
           for (size_t qi = 0; usable && qi < queue.size(); ++qi) {
-            uint32_t t = queue[qi];
-            for (uint32_t k = off[t]; k < off[t + 1]; ++k) {
-              uint32_t o = nb[k];
-              if (tri_prim_[o] != prim || done[o] || op.chart[tri_local_[o]] != chart) continue;
-              if (!joins(r, o, texels)) continue;
-              done[o] = 1;
-              tris_[o].region = rid;
-              queue.push_back(o);
+            const uint32_t t = queue[qi];
+            for (int e = 0; e < 3; ++e) {
+              const uint32_t a = tris_[t].w[e], b = tris_[t].w[(e + 1) % 3];
+              if (a == b) continue;  // joins nothing
+              for (uint32_t i = off[a]; i < off[a + 1]; ++i) {
+                const uint32_t o = at[i] / 3;
+                if (o < first_tri[prim] || o >= first_tri[prim + 1] || done[o] || op.chart[o - first_tri[prim]] != chart)
+                  continue;
+                const uint32_t* ow = tris_[o].w;
+                if (!(ow[0] == b || ow[1] == b || ow[2] == b)) continue;
+                if (!joins(r, o, op, o - first_tri[prim], texels)) continue;
+                done[o] = 1;
+                tris_[o].region = rid;
+                queue.push_back(o);
+              }
             }
           }
         }
@@ -214,15 +226,15 @@ private:
     }
   }
 
-  bool joins(const Region& r, uint32_t t, double texels) const {
+  // Whether triangle t, number `local` of primitive op, joins region r.
+  bool joins(const Region& r, uint32_t t, const OutputPrimitive& op, uint32_t local, double texels) const {
     glm::dvec3 n = normal_of(tris_[t].w);
     double len = glm::length(n);
     if (!(len > 0) || glm::dot(n, r.normal) < std::cos(1.0 * M_PI / 180.0) * len) return false;
     for (int k = 0; k < 3; ++k)
       if (std::fabs(glm::dot(position_[tris_[t].w[k]] - r.point, r.normal)) > tol_) return false;
     if (r.check_uv) {
-      const OutputPrimitive& op = in_[tri_prim_[t]];
-      const uint32_t* li = &op.indices[3 * tri_local_[t]];
+      const uint32_t* li = &op.indices[3 * size_t(local)];
       for (int k = 0; k < 3; ++k) {
         glm::dvec2 d = (r.uv_at(op.positions_m[li[k]]) - glm::dvec2(op.uv[li[k]])) * texels;
         if (std::max(std::fabs(d.x), std::fabs(d.y)) > 1.0 / 16.0) return false;
@@ -264,6 +276,7 @@ private:
   // vertex: fresh vectors at every vertex put malloc and free at a quarter of
   // the stage.
   struct Scratch {
+    std::vector<std::vector<uint32_t>> inc;  // the component's vertices' triangles, by slot_ (dead ones dropped lazily)
     Fans fans;
     std::vector<std::pair<uint32_t, uint32_t>> np;
     std::vector<uint32_t> sorted, candidates, nb, both, thirds, nu, nv, common;
@@ -318,9 +331,9 @@ private:
     return steps == n && (f.interior || f.first != f.last);
   }
 
-  void neighbours_in(uint32_t u, uint32_t region, std::vector<uint32_t>& out) const {
+  void neighbours_in(uint32_t u, const std::vector<uint32_t>& at_u, uint32_t region, std::vector<uint32_t>& out) const {
     out.clear();
-    for (uint32_t t : inc_[u]) {
+    for (uint32_t t : at_u) {
       const Tri& tr = tris_[t];
       if (!tr.alive || tr.region != region) continue;
       for (uint32_t w : tr.w)
@@ -379,7 +392,7 @@ private:
             if (w != u && w != v) thirds.push_back(w);
       }
       // Link condition: u and v share no neighbour but the triangles they share.
-      neighbours_in(u, f.region, nu);
+      neighbours_in(u, s.inc[slot_[u]], f.region, nu);
       nv.clear();
       for (uint32_t t : f.tris)
         for (uint32_t w : tris_[t].w)
@@ -395,7 +408,7 @@ private:
   }
 
   bool try_collapse(uint32_t v, double* deviation, Scratch& s) {
-    std::vector<uint32_t>& incident = inc_[v];
+    std::vector<uint32_t>& incident = s.inc[slot_[v]];
     incident.erase(std::remove_if(incident.begin(), incident.end(), [&](uint32_t t) { return !tris_[t].alive; }),
                    incident.end());
     if (incident.empty()) return false;
@@ -476,10 +489,10 @@ private:
         if (tr.w[0] == best || tr.w[1] == best || tr.w[2] == best) { tr.alive = false; continue; }
         for (int k = 0; k < 3; ++k)
           if (tr.w[k] == v) { tr.w[k] = best; tr.li[k] = u_local; }
-        inc_[best].push_back(t);
+        s.inc[slot_[best]].push_back(t);
       }
     }
-    std::vector<uint32_t>& at_u = inc_[best];
+    std::vector<uint32_t>& at_u = s.inc[slot_[best]];
     if (at_u.size() > 32)
       at_u.erase(std::remove_if(at_u.begin(), at_u.end(), [&](uint32_t t) { return !tris_[t].alive; }), at_u.end());
     incident.clear();
@@ -488,29 +501,28 @@ private:
 
   std::vector<OutputPrimitive> rebuild() const {
     std::vector<OutputPrimitive> out(in_.size());
-    std::vector<std::vector<uint32_t>> renumber(in_.size());
+    std::vector<uint32_t> renumber;
     for (uint32_t p = 0; p < in_.size(); ++p) {
-      out[p].node = in_[p].node;
-      out[p].atlas = in_[p].atlas;
-      out[p].side = in_[p].side;
-      renumber[p].assign(in_[p].positions_m.size(), UINT32_MAX);
-    }
-    for (uint32_t t = 0; t < tris_.size(); ++t) {
-      if (!tris_[t].alive) continue;
-      const uint32_t p = tri_prim_[t];
       const OutputPrimitive& op = in_[p];
       OutputPrimitive& o = out[p];
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t li = tris_[t].li[k];
-        uint32_t& n = renumber[p][li];
-        if (n == UINT32_MAX) {
-          n = uint32_t(o.positions_m.size());
-          o.positions_m.push_back(op.positions_m[li]);
-          o.uv.push_back(op.uv[li]);
+      o.node = op.node;
+      o.atlas = op.atlas;
+      o.side = op.side;
+      renumber.assign(op.positions_m.size(), UINT32_MAX);
+      for (uint32_t t = first_tri_[p]; t < first_tri_[p + 1]; ++t) {
+        if (!tris_[t].alive) continue;
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t li = tris_[t].li[k];
+          uint32_t& n = renumber[li];
+          if (n == UINT32_MAX) {
+            n = uint32_t(o.positions_m.size());
+            o.positions_m.push_back(op.positions_m[li]);
+            o.uv.push_back(op.uv[li]);
+          }
+          o.indices.push_back(n);
         }
-        o.indices.push_back(n);
+        o.chart.push_back(op.chart[t - first_tri_[p]]);
       }
-      o.chart.push_back(op.chart[tri_local_[t]]);
     }
     return out;
   }
@@ -524,9 +536,10 @@ private:
   uint32_t n_welded_ = 0;
   std::vector<glm::dvec3> position_;
   std::vector<Tri> tris_;
-  std::vector<uint32_t> tri_prim_, tri_local_;
+  std::vector<uint32_t> first_tri_;  // primitive p's triangles: tris_[first_tri_[p] .. first_tri_[p + 1])
   std::vector<Region> regions_;
-  std::vector<std::vector<uint32_t>> inc_;
+  Groups corners_at_;          // each welded vertex's corners, 3 t + k
+  std::vector<uint32_t> slot_;  // each welded vertex's place in its component
 };
 
 // meshoptimizer on each (primitive, generated chart) group, border locked.
