@@ -171,10 +171,10 @@ TEST(Cli, RunsItselfOnceMoreWithHugePagesForMalloc) {
 #ifndef LUMITEX_SANITIZED
 namespace {
 
-// Page faults taken writing a fresh 24 MiB block, just after a block of that
-// size was allocated, written and freed: the process's exit code (at most 255).
-[[noreturn]] void exit_with_faults_on_a_second_block() {
-  const size_t bytes = size_t(24) << 20;
+// Page faults taken writing a fresh block of `mib` MiB, just after a block of
+// that size was allocated, written and freed: the process's exit code (at most 255).
+[[noreturn]] void exit_with_faults_on_a_second_block(size_t mib) {
+  const size_t bytes = mib << 20;
   auto write_pages = [&](void* p) {
     for (size_t i = 0; i < bytes; i += 4096) static_cast<volatile char*>(p)[i] = 1;
   };
@@ -195,27 +195,33 @@ namespace {
 }  // namespace
 
 // cli/main.cpp keeps freed memory in the process (cli/malloc_policy.h): a block
-// freed and allocated again takes no page faults. Without the policy glibc maps
-// a block this large on its own and unmaps it when freed, so the second one
-// faults in every page again (at least 12 faults even on 2 MiB pages); so it
-// does when the environment names the threshold. Each case runs in a freshly
-// started process.
+// freed and allocated again takes no page faults, a 24 MiB one or a 96 MiB one.
+// Without the policy glibc maps a block this large on its own and unmaps it when
+// freed, so the second one faults in every page again (at least 12 faults even
+// on 2 MiB pages); so it does when the environment names the threshold, or
+// mmap_max (which then keeps the default threshold). Each case runs in a
+// freshly started process.
 TEST(Cli, KeepsFreedMemoryForTheNextAllocation) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
-  EXPECT_EXIT(exit_with_faults_on_a_second_block(), [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; }, "faults");
-  EXPECT_EXIT(
-      {
-        if (!keep_freed_memory_for_reuse()) std::_Exit(254);
-        exit_with_faults_on_a_second_block();
-      },
-      [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) <= 2; }, "faults");
-  // A threshold the user set stands (glibc read it at start; here the default).
-  EXPECT_EXIT(
-      {
-        setenv("GLIBC_TUNABLES", "glibc.malloc.mmap_threshold=131072", 1);
-        keep_freed_memory_for_reuse();
-        exit_with_faults_on_a_second_block();
-      },
-      [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; }, "faults");
+  for (size_t mib : {24, 96}) {
+    SCOPED_TRACE(std::to_string(mib) + " MiB");
+    EXPECT_EXIT(exit_with_faults_on_a_second_block(mib), [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; },
+                "faults");
+    EXPECT_EXIT(
+        {
+          if (!keep_freed_memory_for_reuse()) std::_Exit(254);
+          exit_with_faults_on_a_second_block(mib);
+        },
+        [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) <= 2; }, "faults");
+    // What the user set stands (glibc read it at start; here the defaults).
+    for (const char* own : {"glibc.malloc.mmap_threshold=131072", "glibc.malloc.mmap_max=65536"})
+      EXPECT_EXIT(
+          {
+            setenv("GLIBC_TUNABLES", own, 1);
+            keep_freed_memory_for_reuse();
+            exit_with_faults_on_a_second_block(mib);
+          },
+          [](int st) { return WIFEXITED(st) && WEXITSTATUS(st) >= 12; }, "faults");
+  }
 }
 #endif  // LUMITEX_SANITIZED
