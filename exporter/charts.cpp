@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <numeric>
+#include <type_traits>
 #include <unordered_map>
 
 #include <tbb/blocked_range.h>
@@ -18,6 +19,7 @@ namespace {
 
 double triangle_area(const glm::dvec3 p[3]) { return 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])); }
 
+using Key3 = std::array<double, 3>;
 using Key5 = std::array<double, 5>;
 
 // Welded ids of the corners of `members`, keyed per source vertex (so each
@@ -26,7 +28,7 @@ template <class KeyOf>
 std::vector<std::array<uint32_t, 3>> weld_corners(const Scene& scene, const Surface& surface,
                                                   const std::vector<uint32_t>& members, KeyOf&& key_of) {
   std::vector<std::vector<int32_t>> slot(scene.primitives.size());
-  std::vector<Key5> keys;
+  std::vector<std::invoke_result_t<KeyOf&, const Primitive&, uint32_t>> keys;  // Key3 or Key5
   std::vector<std::array<uint32_t, 3>> corner(members.size());
   for (size_t i = 0; i < members.size(); ++i) {
     const SurfaceTriangle& t = surface.triangles[members[i]];
@@ -253,7 +255,7 @@ static void build_grown_charts(const Scene& scene, const Surface& surface, const
   });
   std::vector<std::array<uint32_t, 3>> welded = weld_corners(scene, surface, members, [](const Primitive& pr, uint32_t v) {
     const glm::dvec3& p = pr.positions_m[v];
-    return Key5{p.x, p.y, p.z, 0.0, 0.0};
+    return Key3{p.x, p.y, p.z};
   });
   Adjacency adj = build_adjacency(welded);
   const double cos_cone = std::cos(settings.cone_degrees * M_PI / 180.0);
