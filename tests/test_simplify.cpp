@@ -300,6 +300,70 @@ TEST(Simplify, RefinedBoxKeepsNoThinTriangles) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
+// A planar region grows through shared edges only: two coplanar triangles of
+// one chart that touch at a corner are two regions, two sharing an edge one.
+TEST(Simplify, RegionsGrowThroughEdgesNotCorners) {
+  OutputPrimitive op;
+  op.node = 0;
+  op.atlas = 0;
+  // A bow tie at the origin (one shared corner), then a square of two
+  // triangles (one shared edge); all counter-clockwise seen from +z.
+  op.positions_m = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0},
+                    {5, 0, 0}, {6, 0, 0}, {6, 1, 0}, {5, 1, 0}};
+  op.indices = {0, 1, 2, 3, 4, 0, 5, 6, 7, 5, 7, 8};
+  for (const glm::dvec3& q : op.positions_m) op.uv.push_back(glm::vec2(float(q.x / 16 + 0.5), float(q.y / 16 + 0.5)));
+  op.chart.assign(4, 0);
+  std::vector<Chart> charts(1);
+  SimplifyStats st;
+  std::vector<OutputPrimitive> out = simplify_meshes({op}, charts, {64}, SimplifySettings{}, &st);
+  EXPECT_EQ(st.regions, 3u);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].indices.size(), op.indices.size()) << "no vertex is inside a region or on a straight border";
+}
+
+// Connected pieces are simplified in parallel, each with triangle lists that
+// its thread reuses from piece to piece: 200 separate squares of 2 x 2 to 5 x 5
+// quads (so that one piece's vertices are not laid out like the last one's)
+// lose as many triangles together as each does alone.
+TEST(Simplify, EachConnectedPieceAsIfAlone) {
+  auto squares = [](const std::vector<int>& quads) {
+    OutputPrimitive op;
+    op.node = 0;
+    op.atlas = 0;
+    for (size_t s = 0; s < quads.size(); ++s) {
+      const int n = quads[s];
+      const uint32_t base = uint32_t(op.positions_m.size());
+      for (int y = 0; y <= n; ++y)
+        for (int x = 0; x <= n; ++x) op.positions_m.push_back({10.0 * double(s) + x, y, 0.0});
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          const uint32_t a = base + uint32_t((n + 1) * y + x), b = a + 1, c = a + uint32_t(n) + 2, d = a + uint32_t(n) + 1;
+          op.indices.insert(op.indices.end(), {a, b, c, a, c, d});
+        }
+    }
+    for (const glm::dvec3& q : op.positions_m) op.uv.push_back(glm::vec2(float(q.x / 2048), float(q.y / 2048)));
+    op.chart.assign(op.indices.size() / 3, 0);
+    return op;
+  };
+  std::vector<Chart> charts(1);
+  std::vector<int> quads;
+  SimplifyStats alone_sum;
+  for (int s = 0; s < 200; ++s) {
+    quads.push_back(2 + (s * 7) % 4);
+    SimplifyStats one;
+    simplify_meshes({squares({quads.back()})}, charts, {4096}, SimplifySettings{}, &one);
+    ASSERT_LT(one.triangles_out, one.triangles_in) << "a square loses triangles";
+    alone_sum.regions += one.regions;
+    alone_sum.triangles_out += one.triangles_out;
+    alone_sum.vertices_out += one.vertices_out;
+  }
+  SimplifyStats all;
+  simplify_meshes({squares(quads)}, charts, {4096}, SimplifySettings{}, &all);
+  EXPECT_EQ(all.regions, alone_sum.regions);
+  EXPECT_EQ(all.triangles_out, alone_sum.triangles_out);
+  EXPECT_EQ(all.vertices_out, alone_sum.vertices_out);
+}
+
 TEST(Simplify, OffKeepsEveryTriangle) {
   StatusOr<Scene> s = read_gltf(test::source_path("examples/spot_room/scene.gltf"));
   ASSERT_TRUE(s.ok());
