@@ -82,21 +82,19 @@ public:
       comp_of[v] = id_of_root[r];
     }
     const Groups by_comp = group_by_label(comp_of, n_comp);  // vertices ascending in each
-    // Each vertex's place in its component, where its triangle list is.
-    slot_ = std::move(comp_of);
-    for (uint32_t c = 0; c < n_comp; ++c)
-      for (uint32_t k = by_comp.offsets[c]; k < by_comp.offsets[c + 1]; ++k)
-        slot_[by_comp.members[k]] = k - by_comp.offsets[c];
+    slot_ = std::move(comp_of);  // each component's task writes its own vertices' slots
     std::vector<double> deviation(n_comp, 0.0);
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(uint32_t(0), n_comp, [&](uint32_t c) {
       Scratch& s = scratch.local();  // a component's task never waits, so never nests another
       // The component's triangle lists, in this thread's memory: only its
-      // own vertices' lists live at once, not every vertex's.
+      // own vertices' lists live at once, not every vertex's. A vertex's list
+      // is at its place in the component (slot_).
       const uint32_t first = by_comp.offsets[c], n = by_comp.offsets[c + 1] - first;
       if (s.inc.size() < n) s.inc.resize(n);
       for (uint32_t k = 0; k < n; ++k) {
         const uint32_t v = by_comp.members[first + k];
+        slot_[v] = k;
         std::vector<uint32_t>& list = s.inc[k];
         list.clear();
         for (uint32_t i = corners_at_.offsets[v]; i < corners_at_.offsets[v + 1]; ++i)
